@@ -1,0 +1,29 @@
+# Two commands set everything up on a fresh machine with Python 3.11 and make:
+#   make demo   create .venv, install, run the default mission and print its summary
+#   make test   create or reuse .venv, install with the test extras, run the whole suite
+PYTHON ?= $(shell command -v python3.11 || command -v python3)
+VENV := .venv
+BIN := $(VENV)/bin
+INSTALLED := $(VENV)/.installed
+
+.PHONY: demo test install clean
+
+$(BIN)/python:
+	$(PYTHON) -m venv $(VENV)
+
+# torch first, pinned: the CPU build on this machine's disk. A looser requirement pulls a CUDA build.
+$(INSTALLED): $(BIN)/python pyproject.toml setup.py examples/custom_leaf/pyproject.toml
+	$(BIN)/pip install --quiet torch==2.13.0
+	$(BIN)/pip install --quiet -e '.[test]' -e ./examples/custom_leaf
+	touch $@
+
+install: $(INSTALLED)
+
+demo: $(INSTALLED)
+	$(BIN)/harvest-bt run strawberry
+
+test: $(INSTALLED)
+	$(BIN)/python -m pytest -q
+
+clean:
+	rm -rf $(VENV) build *.egg-info

@@ -1,0 +1,1 @@
+"""Utility leaves, always registered: succeed, fail, running, wait, set, check, log."""

@@ -1,0 +1,113 @@
+"""One simulated episode: a pybullet physics client stepped at a fixed rate, plus a collision client.
+
+The world owns the clocks of the physics (``time``), the seeded random generator every model draws
+from, the fruit ground truth (for metrics and tests only, never for perception leaves) and a queue of
+domain events (detach, damage, lost, ...) that the runtime drains into the tick trace.
+
+Models that must act every physics step (detachment checks, damage checks, sensor sampling) register
+a step hook; they run in registration order after each ``stepSimulation``, so the order is
+deterministic.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import struct
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import pybullet as p
+
+
+@dataclass
+class FruitTruth:
+    """Ground truth of one fruit. Metrics and tests read it; perception leaves never do."""
+
+    fruit_id: int
+    body: int
+    crop: str
+    ripe: bool
+    attached: bool = True
+    damaged: bool = False
+    deposited: bool = False
+    lost: bool = False
+    extra: dict[str, Any] = field(default_factory=dict)
+
+
+StepHook = Callable[["SimWorld"], None]
+
+
+class SimWorld:
+    """A pybullet episode in DIRECT mode (GUI on request) with a fixed physics step.
+
+    Args:
+        physics_hz: physics steps per second of simulated time.
+        seed: fixes every random choice of the world and its models.
+        gui: open the pybullet GUI instead of DIRECT (needs a display).
+    """
+
+    def __init__(self, physics_hz: float = 240.0, seed: int = 0, gui: bool = False) -> None:
+        self.physics_hz = float(physics_hz)
+        self.dt = 1.0 / self.physics_hz
+        self.seed = int(seed)
+        self.rng = np.random.default_rng(self.seed)
+        self.client = p.connect(p.GUI if gui else p.DIRECT)
+        self.collision_client = p.connect(p.DIRECT)
+        for cid in (self.client, self.collision_client):
+            p.resetSimulation(physicsClientId=cid)
+            p.setGravity(0, 0, -9.81, physicsClientId=cid)
+        p.setTimeStep(self.dt, physicsClientId=self.client)
+        self.steps = 0
+        self.fruits: list[FruitTruth] = []
+        self._hooks: list[StepHook] = []
+        self._events: list[dict[str, Any]] = []
+
+    @property
+    def time(self) -> float:
+        """Simulated time in seconds (steps * dt, so it never drifts)."""
+        return self.steps * self.dt
+
+    def add_step_hook(self, hook: StepHook) -> None:
+        """Call ``hook(world)`` after every physics step, in registration order."""
+        self._hooks.append(hook)
+
+    def step(self, n: int = 1) -> None:
+        for _ in range(n):
+            p.stepSimulation(physicsClientId=self.client)
+            self.steps += 1
+            for hook in self._hooks:
+                hook(self)
+
+    def advance_to(self, t: float) -> None:
+        """Step until the physics time reaches ``t`` (the nearest whole step)."""
+        target = int(round(t * self.physics_hz))
+        if target > self.steps:
+            self.step(target - self.steps)
+
+    def emit(self, event: str, **fields: Any) -> None:
+        """Queue a world event (detach, damage, lost, ...) for the tick trace."""
+        self._events.append({"event": event, "t": round(self.time, 6), **fields})
+
+    def drain_events(self) -> list[dict[str, Any]]:
+        events, self._events = self._events, []
+        return events
+
+    def state_hash(self) -> str:
+        """SHA-256 over every body's pose and velocity and every joint state: equal worlds, equal hash."""
+        digest = hashlib.sha256()
+        for i in range(p.getNumBodies(physicsClientId=self.client)):
+            body = p.getBodyUniqueId(i, physicsClientId=self.client)
+            pos, orn = p.getBasePositionAndOrientation(body, physicsClientId=self.client)
+            lin, ang = p.getBaseVelocity(body, physicsClientId=self.client)
+            digest.update(struct.pack("<13d", *pos, *orn, *lin, *ang))
+            for j in range(p.getNumJoints(body, physicsClientId=self.client)):
+                q, qd = p.getJointState(body, j, physicsClientId=self.client)[:2]
+                digest.update(struct.pack("<2d", q, qd))
+        return digest.hexdigest()
+
+    def close(self) -> None:
+        for cid in (self.client, self.collision_client):
+            if p.isConnected(cid):
+                p.disconnect(cid)
