@@ -265,19 +265,12 @@ class MissionLoader:
             got = "a list" if isinstance(raw, list) else repr(raw)
             self.problems.append(Problem(where, f"a node must be a mapping with one kind key, got {got}"))
             return None
-        kinds = [k for k in raw if k not in ATTRIBUTE_NAMES]
-        if len(kinds) != 1:
-            self._bad_kind_count(raw, kinds)
+        kind_name = self._kind_key(raw)
+        if kind_name is None:
             return None
-        kind_name = kinds[0]
         kind = KINDS.get(kind_name)
         leaf = None if kind else self.registry.get(kind_name)
-        if kind is None and leaf is None:
-            options = list(KINDS) + self.registry.names()
-            self.problems.append(Problem(raw.key_loc(kind_name),
-                                         f"unknown node kind '{kind_name}'{did_you_mean(kind_name, options)}"))
-            return None
-        attrs = self._attributes(raw, kind_name, kind, scope)
+        attrs = self._attributes(raw, kind_name, kind, scope, set(raw) - ATTRIBUTE_NAMES - {kind_name})
         default_name = raw[kind_name] if kind and kind.family == SUBTREE and isinstance(raw[kind_name], str) else kind_name
         node = NodeSpec(kind_name, attrs.pop("name", default_name), raw.key_loc(kind_name), attrs)
         content, content_loc = raw[kind_name], raw.value_loc(kind_name)
@@ -291,20 +284,36 @@ class MissionLoader:
             self._subtree(node, content, content_loc, raw, scope, library, stack)
         return node
 
-    def _bad_kind_count(self, raw: LocDict, kinds: list[str]) -> None:
-        if not kinds:
+    def _kind_key(self, raw: LocDict) -> str | None:
+        """The node's one kind key. Beside a known kind, other unknown keys are unknown attributes."""
+        keys = [k for k in raw if k not in ATTRIBUTE_NAMES]
+        known = [k for k in keys if k in KINDS or self.registry.get(k) is not None]
+        if not keys:
             self.problems.append(Problem(raw.loc, "a node needs one kind key (sequence, selector, retry, "
                                          "subtree, a leaf name, ...), found only attributes"))
-        else:
-            self.problems.append(Problem(raw.key_loc(kinds[1]), f"a node has exactly one kind key, found "
-                                         f"{len(kinds)}: {', '.join(repr(k) for k in kinds)}; split it into "
+            return None
+        if len(known) > 1:
+            self.problems.append(Problem(raw.key_loc(known[1]), f"a node has exactly one kind key, found "
+                                         f"{len(known)}: {', '.join(repr(k) for k in known)}; split it into "
                                          "separate nodes or indent the child under its parent"))
+            return None
+        if not known:
+            options = list(KINDS) + self.registry.names()
+            self.problems.append(Problem(raw.key_loc(keys[0]),
+                                         f"unknown node kind '{keys[0]}'{did_you_mean(keys[0], options)}"))
+            return None
+        for key in keys:
+            if key != known[0]:
+                self.problems.append(Problem(raw.key_loc(key), f"unknown attribute '{key}' on '{known[0]}'"
+                                             f"{did_you_mean(key, ATTRIBUTE_NAMES)}"))
+        return known[0]
 
-    def _attributes(self, raw: LocDict, kind_name: str, kind: Kind | None, scope: _Scope) -> dict[str, Any]:
+    def _attributes(self, raw: LocDict, kind_name: str, kind: Kind | None, scope: _Scope,
+                    reported: set[str]) -> dict[str, Any]:
         declared = {a.name: a for a in (kind.attributes if kind else ())}
         attrs: dict[str, Any] = {}
         for key in raw:
-            if key == kind_name:
+            if key == kind_name or key in reported:
                 continue
             value, ok = self._substitute(raw[key], raw.value_loc(key), scope)
             if key == "name":
@@ -414,6 +423,7 @@ class MissionLoader:
         types_ = field_types(leaf.params)
         ports = leaf.ports
         values: dict[str, Any] = {}
+        before = len(self.problems)
         for key, raw_value in content.items():
             at = content.value_loc(key)
             value, ok = self._substitute(raw_value, at, scope)
@@ -431,7 +441,7 @@ class MissionLoader:
                 self.problems.append(Problem(content.key_loc(key), f"unknown parameter '{key}' for leaf "
                                              f"'{node.kind}'{did_you_mean(key, options)} (takes: "
                                              f"{', '.join(options) or 'nothing'})"))
-        if self._missing(node, leaf, content):
+        if self._missing(node, leaf, content) or len(self.problems) > before:
             return
         try:
             node.params = leaf.params(**values)

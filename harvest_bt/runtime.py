@@ -77,6 +77,7 @@ class Runtime:
         py_trees.blackboard.Blackboard.clear()  # py_trees keeps one blackboard per process
         self.root = build(mission.root, substitute)
         py_trees.trees.setup(self.root, ctx=self.ctx)
+        self._ticked: list[py_trees.behaviour.Behaviour] = []
 
     def header(self) -> dict[str, Any]:
         return {"record": "header", "tree": self.mission.name, "file": self.mission.file,
@@ -101,6 +102,7 @@ class Runtime:
                 running = self._tick(tick, running, tracing)
                 if root.status in (Status.SUCCESS, Status.FAILURE):
                     status = root.status.value
+                    reason = self._failed_leaf() if root.status is Status.FAILURE else None
                     break
             else:
                 tick = self.max_ticks - 1
@@ -121,7 +123,7 @@ class Runtime:
         """Tick the tree once; return the nodes RUNNING afterwards (to find the next tick's halts)."""
         ctx = self.ctx
         ctx.events = self.robot.drain_events() if self.robot is not None else []
-        ticked = []
+        ticked = self._ticked = []
         if tracing:
             nodes = []
             for node in self.root.tick():
@@ -135,6 +137,14 @@ class Runtime:
             for node in self.root.tick():
                 ticked.append(node)
         return [n for n in dict.fromkeys(running + ticked) if n.status is Status.RUNNING]
+
+    def _failed_leaf(self) -> str | None:
+        """Why the root failed: the first leaf that returned FAILURE on the last tick."""
+        for node in self._ticked:
+            if not node.children and node.status is Status.FAILURE:
+                detail = f": {node.feedback_message}" if node.feedback_message else ""
+                return f"{node.trace_path} failed{detail}"
+        return None
 
     def _metrics(self) -> dict[str, Any]:
         metrics = dict(self.ctx.metrics)

@@ -1,0 +1,126 @@
+"""One episode from command-line-level inputs: find the files, check them, run, trace.
+
+``prepare`` does everything that can fail on bad input (it raises ConfigError before anything
+moves); ``run_episode`` then builds the robot and runs. The CLI, campaigns, benchmarks and
+``harvest_bt.testing`` all go through here, so they load missions exactly the same way.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+from harvest_bt.build import Substitute
+from harvest_bt.errors import ConfigError, Location, Problem
+from harvest_bt.loader import Mission, load_mission
+from harvest_bt.robot import Profile, Robot, check_mission_fits, load_profile, resolve
+from harvest_bt.runtime import DEFAULT_MAX_TICKS, DEFAULT_TICK_HZ, RunResult, Runtime
+from harvest_bt.trace import TraceWriter
+
+SCENARIO_PREFIX = "scenario."
+
+
+@dataclass(frozen=True)
+class EpisodeConfig:
+    """What ``harvest-bt run`` takes; a campaign varies only the seed."""
+
+    tree: str
+    robot: str | None = None
+    scenario: str | None = None
+    seed: int = 0
+    sets: tuple[str, ...] = ()
+    trace: str | None = None
+    max_ticks: int = DEFAULT_MAX_TICKS
+    tick_hz: float | None = None
+    gui: bool = False
+
+    def with_seed(self, seed: int) -> EpisodeConfig:
+        return replace(self, seed=seed)
+
+
+@dataclass
+class Prepared:
+    """A checked episode: the mission, its robot profile (None: no robot) and the overrides."""
+
+    config: EpisodeConfig
+    mission: Mission
+    profile: Profile | None
+    scenario: str | None
+    scenario_overrides: dict[str, str] = field(default_factory=dict)
+
+    @property
+    def tick_hz(self) -> float:
+        profile_hz = self.profile.tick_hz if self.profile else None
+        return self.config.tick_hz or profile_hz or DEFAULT_TICK_HZ
+
+
+def resolve_tree(tree: str) -> Path:
+    """A tree file path, or the name of a packaged tree (``strawberry``)."""
+    return resolve(tree, "harvest_bt.trees", "tree")
+
+
+def split_sets(sets: tuple[str, ...]) -> tuple[dict[str, str], dict[str, str]]:
+    """``--set k=v`` into mission parameters and ``scenario.*`` overrides."""
+    params, scenario, problems = {}, {}, []
+    for item in sets:
+        key, sep, value = item.partition("=")
+        if not sep or not key:
+            problems.append(Problem(Location("--set"), f"'{item}' is not KEY=VALUE"))
+        elif key.startswith(SCENARIO_PREFIX):
+            scenario[key[len(SCENARIO_PREFIX):]] = value
+        else:
+            params[key] = value
+    if problems:
+        raise ConfigError(problems)
+    return params, scenario
+
+
+def prepare(config: EpisodeConfig) -> Prepared:
+    """Load and check the tree, its robot profile and the overrides; raise ConfigError if bad."""
+    params, scenario_overrides = split_sets(config.sets)
+    tree_path = resolve_tree(config.tree)
+    mission = load_mission(tree_path, params)
+    robot_name = config.robot or mission.robot
+    profile = None
+    if robot_name is not None:
+        where = Location(str(tree_path)) if config.robot is None else Location("--robot")
+        profile = load_profile(resolve(robot_name, "harvest_bt.robots", "robot profile",
+                                       relative_to=tree_path if config.robot is None else None, where=where))
+        check_mission_fits(mission, profile)
+    elif mission.requires:
+        raise ConfigError(Problem(Location(str(tree_path), 1, 1), "the tree's leaves need the capabilities "
+                                  f"{', '.join(sorted(mission.requires))}: name a robot with 'robot:' or --robot"))
+    scenario = config.scenario
+    if scenario is None and mission.scenario is not None:
+        scenario = mission.scenario  # a path in the tree file is relative to the tree file
+        if scenario.endswith((".yaml", ".yml")):
+            scenario = str(tree_path.parent / scenario)
+    if scenario_overrides and not (profile and profile.simulated):
+        raise ConfigError(Problem(Location("--set"), "scenario.* overrides need a simulated robot"))
+    return Prepared(config, mission, profile, scenario, scenario_overrides)
+
+
+def run_prepared(prepared: Prepared, substitute: Substitute | None = None,
+                 keep_trace: bool = False) -> tuple[RunResult, list[dict[str, Any]] | None]:
+    config = prepared.config
+    writer = TraceWriter(config.trace, keep=keep_trace)
+    robot = None
+    try:
+        if prepared.profile is not None:
+            robot = Robot(prepared.profile, prepared.scenario, config.seed, prepared.scenario_overrides,
+                          gui=config.gui)
+        runtime = Runtime(prepared.mission, robot, tick_hz=prepared.tick_hz, seed=config.seed, trace=writer,
+                          substitute=substitute, max_ticks=config.max_ticks)
+        result = runtime.run()
+    finally:
+        writer.close()
+        if robot is not None:
+            robot.close()
+    return result, writer.records
+
+
+def run_episode(config: EpisodeConfig, substitute: Substitute | None = None,
+                keep_trace: bool = False) -> tuple[RunResult, list[dict[str, Any]] | None]:
+    """Prepare and run one episode; returns the result and, with ``keep_trace``, the trace records."""
+    return run_prepared(prepare(config), substitute, keep_trace)
