@@ -398,7 +398,8 @@ class MissionLoader:
         for name, value in given.items():
             at = location_of(given_locs, name, where)
             if name not in sub.params:
-                self.problems.append(Problem(at, f"subtree '{content}' has no parameter '{name}'"
+                key_at = given_locs.key_loc(name) if isinstance(given_locs, LocDict) else at
+                self.problems.append(Problem(key_at, f"subtree '{content}' has no parameter '{name}'"
                                              f"{did_you_mean(name, sub.params)} (parameters: "
                                              f"{', '.join(sub.params) or 'none'})"))
                 continue

@@ -13,6 +13,12 @@ from harvest_bt.registry import REGISTRY, Registry
 from harvest_bt.typecheck import field_types, json_schema, required_fields
 
 _NODE = {"$ref": "#/$defs/node"}
+_PARAM_REF = {"type": "string", "pattern": "^\\$[A-Za-z_][A-Za-z0-9_]*$", "description": "a $parameter"}
+
+
+def _or_param(schema: dict[str, Any]) -> dict[str, Any]:
+    """Any value may instead be a ``$name`` parameter reference, substituted at load time."""
+    return {"anyOf": [schema, _PARAM_REF]} if schema else {}
 
 
 def _node_schema(kind: str, content: dict[str, Any], attributes: dict[str, Any], required: list[str],
@@ -29,7 +35,8 @@ def _node_schema(kind: str, content: dict[str, Any], attributes: dict[str, Any],
 def _kind_schemas() -> list[dict[str, Any]]:
     out = []
     for kind in KINDS.values():
-        attributes = {a.name: {**json_schema(a.type), "description": a.description} for a in kind.attributes}
+        attributes = {a.name: {**_or_param(json_schema(a.type)), "description": a.description}
+                      for a in kind.attributes}
         required = [a.name for a in kind.attributes if a.required]
         if kind.family == COMPOSITE:
             content = {"type": "array", "items": _NODE, "minItems": 1}
@@ -44,7 +51,7 @@ def _kind_schemas() -> list[dict[str, Any]]:
 def _leaf_schemas(registry: Registry) -> list[dict[str, Any]]:
     out = []
     for spec in registry.specs():
-        props = {name: json_schema(t) for name, t in field_types(spec.params).items()}
+        props = {name: _or_param(json_schema(t)) for name, t in field_types(spec.params).items()}
         for port in spec.ports.values():
             props[port.name] = {"description": f"{port.direction} port ({port.description}): '{{key}}'"
                                 + (" or a literal" if port.direction == "in" else "")}
