@@ -5,6 +5,7 @@ PYTHON ?= $(shell command -v python3.11 || command -v python3)
 VENV := .venv
 BIN := $(VENV)/bin
 INSTALLED := $(VENV)/.installed
+DEMO_TREE ?= examples/first_tree.yaml
 
 .PHONY: demo test install clean
 
@@ -20,7 +21,7 @@ $(INSTALLED): $(BIN)/python pyproject.toml setup.py examples/custom_leaf/pyproje
 install: $(INSTALLED)
 
 demo: $(INSTALLED)
-	$(BIN)/harvest-bt run strawberry
+	$(BIN)/harvest-bt run $(DEMO_TREE)
 
 test: $(INSTALLED)
 	$(BIN)/python -m pytest -q

@@ -94,3 +94,11 @@ def test_golden_trace_compare_and_regenerate(tmp_path, monkeypatch, write_tree):
     with pytest.raises(AssertionError, match=r"t.jsonl:1: trace differs"):
         assert_golden(run_tree(tree, sets={"n": 2}), golden)
     assert Trace.read(golden).status == "SUCCESS"
+
+
+def test_readme_example():
+    from tests.conftest import REPO
+
+    trace = run_tree(str(REPO / "examples" / "first_tree.yaml"))
+    trace.assert_statuses("selector/look_again", ["RUNNING"] * 17 + ["FAILURE"])
+    assert trace.first_tick("selector/finish", "SUCCESS") == 17
