@@ -81,6 +81,11 @@ class Leaf(py_trees.behaviour.Behaviour):
                 self._bb.register_key(key=_absolute(binding.key), access=_ACCESS[port.direction])
 
     @classmethod
+    def capabilities(cls, params: Any) -> tuple[str, ...]:
+        """The robot capabilities this leaf needs with these parameters (default: ``requires``)."""
+        return cls.requires
+
+    @classmethod
     def blackboard_keys(cls, params: Any, bindings: dict[str, Binding]) -> list[tuple[str, Direction]]:
         """The entries this leaf reads and writes, for the loader's read-without-writer check."""
         by_name = {port.name: port for port in cls.ports}

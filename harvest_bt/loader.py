@@ -66,7 +66,7 @@ class Mission:
     @property
     def requires(self) -> set[str]:
         """Robot capabilities the mission's leaves need."""
-        return {cap for node in self.root.walk() if node.leaf for cap in node.leaf.requires}
+        return {cap for node in self.root.walk() if node.leaf for cap in node.leaf.cls.capabilities(node.params)}
 
     def node_count(self) -> int:
         return sum(1 for _ in self.root.walk())

@@ -165,7 +165,7 @@ def check_mission_fits(mission: Mission, profile: Profile) -> None:
     """Every capability the mission's leaves need must be in the profile."""
     problems = []
     for node in mission.root.walk():
-        for capability in node.leaf.requires if node.leaf else ():
+        for capability in node.leaf.cls.capabilities(node.params) if node.leaf else ():
             if capability not in profile.drivers:
                 problems.append(Problem(node.loc, f"leaf '{node.kind}' needs the capability '{capability}', "
                                         f"which robot '{profile.name}' ({profile.file}) does not have"))

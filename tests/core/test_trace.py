@@ -156,3 +156,16 @@ def test_trace_rejects_values_it_cannot_write():
     writer = TraceWriter(keep=True)
     with pytest.raises(TypeError, match="cannot write object to a trace"):
         writer.write({"tick": 0, "events": [object()]})
+
+
+def test_real_robot_ticks_on_the_wall_clock(write_tree):
+    class RealRobot(RecordingRobot):
+        simulated = False
+
+    mission = load_mission(write_tree("tree: t\nroot: {running: {ticks: 3}}\n"))
+    robot = RealRobot()
+    result = Runtime(mission, robot, tick_hz=200.0).run()
+    assert result.status == "SUCCESS" and result.ticks == 4
+    # Tick k is not taken before k periods of wall time have passed since the first tick.
+    assert all(t >= k / 200.0 for k, t in enumerate(robot.t))
+    assert result.sim_time_s >= 3 / 200.0

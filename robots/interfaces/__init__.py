@@ -1,0 +1,1 @@
+"""Capability interfaces: the abstract drivers leaves talk to, implemented by sim and real drivers."""

@@ -1,0 +1,1 @@
+"""Crop worlds: plants whose fruits hang on detachable constraints, with their ground truth."""

@@ -1,0 +1,470 @@
+"""A table-top strawberry row: fruits hanging on peduncles over a gutter edge, leaves, and a crate.
+
+Paper: seeds/000_55cf54c4477cfe0b.txt, section 2 (Table I detachment, Table II damage, Fig. 2 the
+stem bend angle phi at the calyx point a) and section 3.2 (the approach of the manipulator can
+displace the target). ALGORITHMS.md section 1 and issue 3 give the scenario fields.
+
+Model of one fruit (SI units; the scenario gives millimetres and grams):
+
+* the fruit is a sphere (diameter 25-35 mm, 15-25 g), red when ripe and white-green when not;
+* the peduncle (pedicel) is a light rigid rod of length ``pedicel_length_m`` between two ball joints
+  (pybullet P2P constraints): the *anchor* at the hanging point H (the end of the truss that comes
+  over the gutter edge) and the *calyx joint* at point a on the fruit. The fruit hangs from H as a
+  double pendulum: that is the plant's compliance;
+* ``peduncle_tilt_deg``: the calyx joint sits that far off the fruit's axis, so at rest the fruit's
+  axis is tilted from the peduncle by that angle (the stem meets the fruit at an angle);
+* detachment: the calyx joint's load ``|F|`` (``getConstraintState``) is read every physics step
+  while the fruit is awake (below). The joint breaks (``removeConstraint``) when ``|F|`` reaches
+  the threshold for the current bend angle phi, the angle between the peduncle's axis at a and the
+  fruit's axis (paper Fig. 2)::
+
+        F_th(phi) = 1 / sqrt((cos phi / F_A)^2 + (sin phi / F_B)^2)
+
+  an elliptic mixed-mode envelope between pure tension (phi = 0) and pure bending-peel
+  (phi = 90 deg). ``F_A = k_A d^2`` grows with the stem's cross-section: ``k_A`` = 2.96 N/mm^2
+  makes the Table I technique A mean (13.94 N at d = 2.17 mm) and fits its three rows (2.69 mm:
+  21.4 N vs 22.0; 1.95: 11.3 vs 10.0; 1.87: 10.4 vs 9.81). ``F_B`` = 3.17 N, the technique B mean,
+  independent of the diameter as the paper finds. A fruit detached at a load above 20 N has its
+  sepal torn off (Table I sample 1, 22 N): it is marked damaged (``cause: sepal``);
+* damage by grip (Table II: no damage below 10 N, deformation at 10 N, visible damage at 12 N):
+  Table II's force is the squeeze of two foam jaws, the force each jaw applies; the paper compares
+  its gripper's F_eq (a per-finger mean) with it. So while awake the fruit's contact normal forces
+  are summed per touching (body, link), the grip force is the mean of those totals (for two jaws the
+  jaw force, for the three fingers within 3 % of F_eq), and the fruit is damaged (``cause: grip``)
+  once it exceeds ``damage_force_n`` = 10 N;
+* ``approach_offset_mm`` / ``lateral_offset_mm``: the plant yields as the gripper arrives. When a
+  watched effector's grasp centre first comes within ``offset_trigger_m`` of the fruit, the hanging
+  point H moves (over ``offset_ramp_s``) by ``approach_offset`` along the effector's approach axis
+  (+ pushes the fruit towards the fingertips) plus ``lateral_offset`` perpendicular to it, in a
+  direction drawn per fruit; the fruit follows on its peduncle. Nothing else is scripted: what the
+  gripper feels follows from the contacts;
+* lost / deposited: a detached fruit that comes to rest inside the crate is ``deposited``; one that
+  reaches the floor outside it (or falls below it) is ``lost``.
+
+Cost: a fruit is *awake* while a watched effector is within ``wake_radius_m``, while it is loaded
+beyond 1.5 times its weight (checked for every fruit every ``sweep_steps`` steps) and after it is
+detached until it settles. Only awake fruits are checked every step; a dormant fruit carries just its
+own weight, far below any threshold.
+
+Events (``world.emit``): ``detach`` (fruit, force_n, bend_deg), ``damage`` (fruit, force_n, cause),
+``deposit`` (fruit), ``lost`` (fruit).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field, fields
+from typing import Any
+
+import numpy as np
+import pybullet as p
+
+from harvest_bt.sim.world import FruitTruth, SimWorld
+
+RIPE_RGBA = (0.80, 0.05, 0.09, 1.0)
+"""Ripe fruit: saturated red (hue about 357 deg)."""
+UNRIPE_RGBA = (0.86, 0.94, 0.66, 1.0)
+"""Unripe fruit: pale white-green (hue about 75 deg, low saturation)."""
+STEM_RGBA = (0.22, 0.50, 0.14, 1.0)
+LEAF_RGBA = (0.12, 0.42, 0.10, 1.0)
+
+K_TENSION = 13.94 / 2.17 ** 2
+"""k_A in N/mm^2: technique A's mean force over its mean stem diameter squared (Table I)."""
+F_BEND = 3.17
+"""F_B in N: technique B's mean force (Table I), independent of the stem diameter."""
+SEPAL_TEAR_N = 20.0
+"""Detaching at a load above this tears the sepal off (Table I sample 1)."""
+DAMAGE_FORCE_N = 10.0
+"""Table II: grip force above which the fruit is damaged."""
+
+
+def tension_strength(stem_diameter_mm: float) -> float:
+    """F_A: the pure-tension detachment force for a stem of this diameter (N)."""
+    return K_TENSION * stem_diameter_mm ** 2
+
+
+def detach_threshold(bend_rad: float, stem_diameter_mm: float) -> float:
+    """F_th(phi): the calyx joint's breaking load at bend angle ``bend_rad`` (see the module docstring)."""
+    f_a = tension_strength(stem_diameter_mm)
+    return 1.0 / math.hypot(math.cos(bend_rad) / f_a, math.sin(bend_rad) / F_BEND)
+
+
+@dataclass(frozen=True)
+class Layout:
+    """Crop-specific scenario fields of the strawberry row (metres unless named otherwise)."""
+
+    origin: tuple[float, float, float] = (0.0, 0.55, 1.0)
+    """Centre of the gutter's front top edge; the row runs along +x and the fruits hang on the -y side."""
+    row_length_m: float = 1.0
+    gutter_width_m: float = 0.20
+    gutter_depth_m: float = 0.15
+    hang_drop_m: tuple[float, float] = (0.19, 0.26)
+    """Depth of a fruit's centre below the gutter edge, drawn per fruit (below the gutter's bottom)."""
+    overhang_m: float = 0.04
+    """How far in front of the gutter's face the trusses carry the fruits (-y)."""
+    pedicel_length_m: float = 0.05
+    fruit_diameter_mm: tuple[float, float] = (25.0, 35.0)
+    fruit_mass_g: tuple[float, float] = (15.0, 25.0)
+    x_jitter_m: float = 0.02
+    leaves: int = 6
+    crate_position: tuple[float, float] = (0.45, 0.15)
+    """Centre of the crate's floor on the ground (x, y)."""
+    crate_size_m: tuple[float, float, float] = (0.30, 0.20, 0.10)
+    floor: bool = True
+    """Add a ground plane at z = 0 (leave false if the scenario builds one)."""
+
+    @classmethod
+    def from_mapping(cls, values: Mapping[str, Any] | Layout | None) -> Layout:
+        if values is None:
+            return cls()
+        if isinstance(values, Layout):
+            return values
+        known = {f.name for f in fields(cls)}
+        unknown = sorted(set(values) - known)
+        if unknown:
+            raise ValueError(f"unknown strawberry layout keys {unknown}; known: {sorted(known)}")
+        return cls(**{k: tuple(v) if isinstance(v, list) else v for k, v in values.items()})
+
+
+DISTURBANCE_DEFAULTS: dict[str, tuple[float, float]] = {
+    "approach_offset_mm": (0.0, 0.0),
+    "lateral_offset_mm": (0.0, 0.0),
+    "peduncle_tilt_deg": (0.0, 0.0),
+    "stem_diameter_mm": (1.53, 2.69),
+}
+"""Uniform [lo, hi] ranges drawn per fruit when the scenario does not give them (Table I's diameters)."""
+
+
+@dataclass(frozen=True)
+class ModelParams:
+    """Thresholds and timing of the plant model (defaults from the paper, see the module docstring)."""
+
+    damage_force_n: float = DAMAGE_FORCE_N
+    sepal_tear_n: float = SEPAL_TEAR_N
+    wake_radius_m: float = 0.12
+    offset_trigger_m: float = 0.045
+    offset_ramp_s: float = 0.3
+    sweep_steps: int = 24
+    pedicel_mass_kg: float = 0.002
+    damping: float = 0.6
+    """Linear and angular damping of fruit and pedicel (air and plant)."""
+    fruit_friction: float = 1.0
+
+
+@dataclass
+class Fruit:
+    """Simulation handles and drawn properties of one fruit (ground truth; never for perception)."""
+
+    truth: FruitTruth
+    radius: float
+    mass: float
+    stem_diameter_mm: float
+    pedicel: int
+    anchor: int
+    calyx: int | None
+    hang_point: np.ndarray
+    offset_local: np.ndarray
+    """(approach, lateral) offset in metres and the lateral direction angle, as drawn."""
+    awake: bool = False
+    offset_start: float | None = None
+    offset_done: bool = False
+    offset_delta: np.ndarray = field(default_factory=lambda: np.zeros(3))
+
+
+@dataclass
+class Watched:
+    body: int
+    link: int
+    tcp_local: np.ndarray
+
+
+def _get(obj: Any, key: str, default: Any = None) -> Any:
+    if obj is None:
+        return default
+    if isinstance(obj, Mapping):
+        return obj.get(key, default)
+    return getattr(obj, key, default)
+
+
+class StrawberryPlant:
+    """The built row: fruits, crate and the per-step model. Build it with :func:`build`."""
+
+    def __init__(self, world: SimWorld, layout: Layout, params: ModelParams) -> None:
+        self.world, self.layout, self.params = world, layout, params
+        self.fruits: list[Fruit] = []
+        self.watched: list[Watched] = []
+        self.plant_body = -1
+        self.crate_body = -1
+        self.floor_body = -1
+        self._rest: np.ndarray | None = None
+        world.add_step_hook(self._on_step)
+
+    # ---- wiring -------------------------------------------------------------------------------
+    def watch(self, body: int, link: int = -1, tcp_local: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> None:
+        """Let an effector wake fruits and trigger the plant's yield. Its link frame's +z must be the
+        approach axis and +x the reference for the lateral offset's direction; ``tcp_local`` is its
+        grasp centre in that frame."""
+        self.watched.append(Watched(body, link, np.asarray(tcp_local, dtype=float)))
+
+    def fruit(self, fruit_id: int) -> Fruit:
+        return self.fruits[fruit_id]
+
+    # ---- per step -----------------------------------------------------------------------------
+    def _effector_frames(self) -> list[tuple[np.ndarray, np.ndarray]]:
+        frames = []
+        cid = self.world.client
+        for w in self.watched:
+            if w.link < 0:
+                pos, orn = p.getBasePositionAndOrientation(w.body, physicsClientId=cid)
+            else:
+                st = p.getLinkState(w.body, w.link, physicsClientId=cid)
+                pos, orn = st[4], st[5]
+            rot = np.array(p.getMatrixFromQuaternion(orn)).reshape(3, 3)
+            frames.append((np.array(pos) + rot @ w.tcp_local, rot))
+        return frames
+
+    def _on_step(self, world: SimWorld) -> None:
+        frames = self._effector_frames()
+        near = self._near_effector(frames)
+        sweep = world.steps % self.params.sweep_steps == 0
+        for fruit, is_near in zip(self.fruits, near):
+            truth = fruit.truth
+            if truth.lost or truth.deposited:
+                continue
+            if not fruit.awake:
+                fruit.awake = bool(is_near) or (sweep and self._calyx_load(fruit) > 1.5 * fruit.mass * 9.81)
+                if not fruit.awake:
+                    continue
+            self._update(fruit, frames)
+
+    def _near_effector(self, frames: list) -> np.ndarray:
+        """Per fruit: is a watched grasp centre within the wake radius of its rest position (vectorised)."""
+        if self._rest is None or len(self._rest) != len(self.fruits):
+            self._rest = np.array([f.truth.extra["rest_position"] for f in self.fruits]).reshape(-1, 3)
+        near = np.zeros(len(self.fruits), dtype=bool)
+        for tcp, _ in frames:
+            near |= np.einsum("ij,ij->i", self._rest - tcp, self._rest - tcp) < self.params.wake_radius_m ** 2
+        return near
+
+    def _calyx_load(self, fruit: Fruit) -> float:
+        state = p.getConstraintState(fruit.calyx, physicsClientId=self.world.client)
+        return float(math.sqrt(state[0] ** 2 + state[1] ** 2 + state[2] ** 2))
+
+    def _update(self, fruit: Fruit, frames: list) -> None:
+        cid = self.world.client
+        pos, orn = p.getBasePositionAndOrientation(fruit.truth.body, physicsClientId=cid)
+        centre = np.array(pos)
+        if fruit.calyx is not None:
+            self._yield(fruit, centre, frames)
+            self._check_detach(fruit, orn)
+        self._check_grip(fruit)
+        if fruit.calyx is None:
+            self._check_landing(fruit, centre)
+        elif not any(np.linalg.norm(tcp - centre) < self.params.wake_radius_m for tcp, _ in frames):
+            fruit.awake = self._calyx_load(fruit) > 1.5 * fruit.mass * 9.81
+
+    def _yield(self, fruit: Fruit, centre: np.ndarray, frames: list) -> None:
+        """Move the hanging point H once an effector arrives (approach and lateral offsets)."""
+        now = self.world.time
+        if fruit.offset_start is None:
+            for tcp, rot in frames:
+                if np.linalg.norm(tcp - centre) < self.params.offset_trigger_m:
+                    approach, lateral, angle = fruit.offset_local
+                    side = math.cos(angle) * rot[:, 0] + math.sin(angle) * rot[:, 1]
+                    fruit.offset_start, fruit.offset_delta = now, approach * rot[:, 2] + lateral * side
+                    break
+            return
+        if fruit.offset_done:
+            return
+        ramp = min(1.0, (now - fruit.offset_start) / self.params.offset_ramp_s)
+        target = fruit.hang_point + ramp * fruit.offset_delta
+        p.changeConstraint(fruit.anchor, jointChildPivot=target.tolist(), maxForce=1e4,
+                           physicsClientId=self.world.client)
+        fruit.offset_done = ramp >= 1.0
+
+    def bend_angle(self, fruit: Fruit, fruit_orn: tuple | None = None) -> float:
+        """phi: angle between the peduncle's axis at the calyx and the fruit's axis (rad)."""
+        cid = self.world.client
+        if fruit_orn is None:
+            fruit_orn = p.getBasePositionAndOrientation(fruit.truth.body, physicsClientId=cid)[1]
+        ped_orn = p.getBasePositionAndOrientation(fruit.pedicel, physicsClientId=cid)[1]
+        stem = np.array(p.getMatrixFromQuaternion(ped_orn))[[2, 5, 8]]
+        axis = np.array(p.getMatrixFromQuaternion(fruit_orn))[[2, 5, 8]]
+        return float(math.acos(max(-1.0, min(1.0, float(stem @ axis)))))
+
+    def _check_detach(self, fruit: Fruit, fruit_orn: tuple) -> None:
+        load = self._calyx_load(fruit)
+        if load < F_BEND:                       # below the lowest threshold: no need for the angle
+            return
+        bend = self.bend_angle(fruit, fruit_orn)
+        if load < detach_threshold(bend, fruit.stem_diameter_mm):
+            return
+        p.removeConstraint(fruit.calyx, physicsClientId=self.world.client)
+        fruit.calyx = None
+        fruit.truth.attached = False
+        fruit.truth.extra.update(detach_force_n=load, detach_bend_deg=math.degrees(bend))
+        self.world.emit("detach", fruit=fruit.truth.fruit_id, force_n=round(load, 4),
+                        bend_deg=round(math.degrees(bend), 2))
+        if load > self.params.sepal_tear_n:
+            self._damage(fruit, load, "sepal")
+
+    def grip_force(self, fruit: Fruit) -> float:
+        """Mean over the touching (body, link)s of the total normal force each presses on the fruit with (N)."""
+        per_contact: dict[tuple[int, int], float] = {}
+        for cp in p.getContactPoints(bodyA=fruit.truth.body, physicsClientId=self.world.client):
+            key = (cp[2], cp[4])
+            per_contact[key] = per_contact.get(key, 0.0) + cp[9]
+        return sum(per_contact.values()) / len(per_contact) if per_contact else 0.0
+
+    def _check_grip(self, fruit: Fruit) -> None:
+        if fruit.truth.damaged:
+            return
+        force = self.grip_force(fruit)
+        if force > self.params.damage_force_n:
+            self._damage(fruit, force, "grip")
+
+    def _damage(self, fruit: Fruit, force: float, cause: str) -> None:
+        if fruit.truth.damaged:
+            return
+        fruit.truth.damaged = True
+        fruit.truth.extra["damage_cause"] = cause
+        self.world.emit("damage", fruit=fruit.truth.fruit_id, force_n=round(force, 4), cause=cause)
+
+    def in_crate(self, position: np.ndarray) -> bool:
+        cx, cy = self.layout.crate_position
+        sx, sy, sz = self.layout.crate_size_m
+        return abs(position[0] - cx) < sx / 2 and abs(position[1] - cy) < sy / 2 and position[2] < sz + 0.02
+
+    def _check_landing(self, fruit: Fruit, centre: np.ndarray) -> None:
+        speed = np.linalg.norm(p.getBaseVelocity(fruit.truth.body, physicsClientId=self.world.client)[0])
+        if self.in_crate(centre) and speed < 0.02:
+            fruit.truth.deposited = True
+            self.world.emit("deposit", fruit=fruit.truth.fruit_id)
+        elif centre[2] < fruit.radius + 0.01 and not self.in_crate(centre):
+            fruit.truth.lost = True
+            self.world.emit("lost", fruit=fruit.truth.fruit_id)
+
+
+# ---- building -------------------------------------------------------------------------------------
+def _box(world: SimWorld, half: tuple[float, float, float], rgba: tuple, position: tuple, orientation=(0, 0, 0, 1)) -> int:
+    cid = world.client
+    col = p.createCollisionShape(p.GEOM_BOX, halfExtents=half, physicsClientId=cid)
+    vis = p.createVisualShape(p.GEOM_BOX, halfExtents=half, rgbaColor=rgba, physicsClientId=cid)
+    return p.createMultiBody(0, col, vis, position, orientation, physicsClientId=cid)
+
+
+def _build_static(world: SimWorld, plant: StrawberryPlant) -> None:
+    """Gutter with its legs and leaves (one static body each), the crate and the floor."""
+    lay, cid = plant.layout, world.client
+    ox, oy, oz = lay.origin
+    plant.plant_body = _box(world, (lay.row_length_m / 2, lay.gutter_width_m / 2, lay.gutter_depth_m / 2),
+                            (0.15, 0.15, 0.15, 1), (ox, oy + lay.gutter_width_m / 2, oz - lay.gutter_depth_m / 2))
+    for k in range(lay.leaves):
+        x = ox - lay.row_length_m / 2 + (k + 0.5) * lay.row_length_m / max(lay.leaves, 1)
+        yaw = world.rng.uniform(-0.6, 0.6)
+        orn = p.getQuaternionFromEuler([world.rng.uniform(0.3, 0.6), 0.0, yaw])
+        _box(world, (0.035, 0.06, 0.001), LEAF_RGBA, (x, oy + 0.05, oz + 0.05), orn)
+    cx, cy = lay.crate_position
+    sx, sy, sz = lay.crate_size_m
+    wall = 0.005
+    plant.crate_body = _box(world, (sx / 2, sy / 2, wall), (0.55, 0.35, 0.2, 1), (cx, cy, wall))
+    for dx, dy, hx, hy in ((sx / 2, 0, wall, sy / 2), (-sx / 2, 0, wall, sy / 2), (0, sy / 2, sx / 2, wall), (0, -sy / 2, sx / 2, wall)):
+        _box(world, (hx, hy, sz / 2), (0.55, 0.35, 0.2, 1), (cx + dx, cy + dy, sz / 2))
+    if lay.floor:
+        plane = p.createCollisionShape(p.GEOM_PLANE, physicsClientId=cid)
+        plant.floor_body = p.createMultiBody(0, plane, -1, (0, 0, 0), physicsClientId=cid)
+
+
+def _draw(world: SimWorld, rng_range: tuple[float, float]) -> float:
+    lo, hi = rng_range
+    return float(world.rng.uniform(lo, hi)) if hi > lo else float(lo)
+
+
+def _disturbance_ranges(disturbances: Any) -> dict[str, tuple[float, float]]:
+    ranges = dict(DISTURBANCE_DEFAULTS)
+    for key in DISTURBANCE_DEFAULTS:
+        value = _get(disturbances, key)
+        if value is not None:
+            ranges[key] = (float(value[0]), float(value[1])) if isinstance(value, (list, tuple)) else (float(value),) * 2
+    return ranges
+
+
+def _add_fruit(world: SimWorld, plant: StrawberryPlant, fruit_id: int, x: float, ripe: bool,
+               ranges: dict[str, tuple[float, float]]) -> None:
+    lay, prm, cid = plant.layout, plant.params, world.client
+    radius = _draw(world, lay.fruit_diameter_mm) / 2000.0
+    mass = _draw(world, lay.fruit_mass_g) / 1000.0
+    drop = _draw(world, lay.hang_drop_m)
+    tilt = math.radians(_draw(world, ranges["peduncle_tilt_deg"]))
+    tilt_azimuth = float(world.rng.uniform(-math.pi, math.pi))
+    approach = _draw(world, ranges["approach_offset_mm"]) / 1000.0
+    lateral = _draw(world, ranges["lateral_offset_mm"]) / 1000.0
+    lateral_angle = float(world.rng.uniform(-math.pi, math.pi))
+    stem_d = _draw(world, ranges["stem_diameter_mm"])
+    length = lay.pedicel_length_m
+    ox, oy, oz = lay.origin
+    centre = np.array([x, oy - lay.overhang_m, oz - drop])
+    hang = centre + np.array([0.0, 0.0, radius + length])
+    # the fruit is turned so that its off-axis calyx point is straight above its centre (equilibrium)
+    calyx_local = radius * np.array([math.sin(tilt) * math.cos(tilt_azimuth), math.sin(tilt) * math.sin(tilt_azimuth),
+                                     math.cos(tilt)])
+    axis = np.cross(calyx_local, [0.0, 0.0, 1.0])
+    norm = np.linalg.norm(axis)
+    orn = p.getQuaternionFromAxisAngle((axis / norm).tolist(), tilt) if norm > 1e-12 else (0, 0, 0, 1)
+    rgba = RIPE_RGBA if ripe else UNRIPE_RGBA
+    col = p.createCollisionShape(p.GEOM_SPHERE, radius=radius, physicsClientId=cid)
+    vis = p.createVisualShape(p.GEOM_SPHERE, radius=radius, rgbaColor=rgba, physicsClientId=cid)
+    body = p.createMultiBody(mass, col, vis, centre.tolist(), orn, physicsClientId=cid)
+    stem_r = stem_d / 2000.0
+    ped_vis = p.createVisualShape(p.GEOM_CYLINDER, radius=stem_r, length=length, rgbaColor=STEM_RGBA, physicsClientId=cid)
+    ped_col = p.createCollisionShape(p.GEOM_CYLINDER, radius=stem_r, height=length, physicsClientId=cid)
+    pedicel = p.createMultiBody(prm.pedicel_mass_kg, ped_col, ped_vis, (hang - [0, 0, length / 2]).tolist(),
+                                physicsClientId=cid)
+    p.setCollisionFilterGroupMask(pedicel, -1, 0, 0, physicsClientId=cid)      # a soft stem: it pushes nothing
+    for b, friction in ((body, prm.fruit_friction), (pedicel, 0.5)):
+        p.changeDynamics(b, -1, linearDamping=prm.damping, angularDamping=prm.damping, lateralFriction=friction,
+                         physicsClientId=cid)
+    anchor = p.createConstraint(pedicel, -1, -1, -1, p.JOINT_POINT2POINT, [0, 0, 0], [0, 0, length / 2],
+                                hang.tolist(), physicsClientId=cid)
+    calyx = p.createConstraint(pedicel, -1, body, -1, p.JOINT_POINT2POINT, [0, 0, 0], [0, 0, -length / 2],
+                               calyx_local.tolist(), physicsClientId=cid)
+    for c in (anchor, calyx):
+        p.changeConstraint(c, maxForce=1e4, physicsClientId=cid)
+    truth = FruitTruth(fruit_id=fruit_id, body=body, crop="strawberry", ripe=ripe, extra={
+        "rest_position": centre, "diameter_mm": 2000.0 * radius, "mass_g": 1000.0 * mass,
+        "stem_diameter_mm": stem_d, "peduncle_tilt_deg": math.degrees(tilt),
+        "approach_offset_mm": 1000.0 * approach, "lateral_offset_mm": 1000.0 * lateral,
+        "tension_strength_n": tension_strength(stem_d)})
+    world.fruits.append(truth)
+    plant.fruits.append(Fruit(truth=truth, radius=radius, mass=mass, stem_diameter_mm=stem_d, pedicel=pedicel,
+                              anchor=anchor, calyx=calyx, hang_point=hang,
+                              offset_local=np.array([approach, lateral, lateral_angle])))
+
+
+def build(world: SimWorld, scenario: Any) -> StrawberryPlant:
+    """Build the row described by ``scenario`` into ``world`` and register its step hook.
+
+    ``scenario`` may be a mapping or an object with: ``fruits.count``, ``fruits.ripe_fraction``,
+    ``layout`` (a :class:`Layout` or a mapping of its fields), ``disturbances`` (a mapping of the
+    knobs in ``DISTURBANCE_DEFAULTS`` to ``[lo, hi]`` ranges, drawn per fruit from ``world.rng``) and
+    optionally ``model`` (a :class:`ModelParams` or mapping). Fruits are spread evenly along the
+    row; ``round(count * ripe_fraction)`` of them, chosen by the seed, are ripe.
+    """
+    fruits = _get(scenario, "fruits", {})
+    count = int(_get(fruits, "count", 6))
+    ripe_count = int(round(count * float(_get(fruits, "ripe_fraction", 0.5))))
+    layout = Layout.from_mapping(_get(scenario, "layout"))
+    model = _get(scenario, "model")
+    params = model if isinstance(model, ModelParams) else ModelParams(**(model or {}))
+    plant = StrawberryPlant(world, layout, params)
+    _build_static(world, plant)
+    ripe = np.zeros(count, dtype=bool)
+    ripe[world.rng.permutation(count)[:ripe_count]] = True
+    ranges = _disturbance_ranges(_get(scenario, "disturbances"))
+    ox = layout.origin[0]
+    spacing = layout.row_length_m / max(count, 1)
+    for i in range(count):
+        x = ox - layout.row_length_m / 2 + (i + 0.5) * spacing + float(world.rng.uniform(-1, 1)) * layout.x_jitter_m
+        _add_fruit(world, plant, len(world.fruits), x, bool(ripe[i]), ranges)
+    return plant

@@ -1,0 +1,79 @@
+"""Sim driver ``sim.three_finger_pps``: the strawberry gripper (ThreeFingerGripper) on pybullet.
+
+Builds a :class:`~harvest_bt.sim.grippers.three_finger.ThreeFingerGripperModel` in the world, welded
+to ``mount`` (the arm's tool flange) or fixed in the world, and exposes it through the capability
+interface. The PPS arrays on its fingers are a separate driver (``harvest_bt.sim.drivers.pps``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import fields
+from typing import Any
+
+from harvest_bt.robots.interfaces.gripper import ThreeFingerGripper
+from harvest_bt.sim.grippers.three_finger import ThreeFingerGripperModel, ThreeFingerParams
+from harvest_bt.sim.world import SimWorld
+
+Pose = tuple[tuple[float, float, float], tuple[float, float, float, float]]
+
+
+class SimThreeFingerGripper(ThreeFingerGripper):
+    """The pybullet three-finger gripper behind the ``ThreeFingerGripper`` interface.
+
+    Args:
+        world: the episode.
+        mount: ``(body, link)`` of the tool flange, or None to fix the gripper in the world.
+        offset: gripper frame in the mount link's frame (or its world pose when ``mount`` is None).
+        **params: any :class:`ThreeFingerParams` field (e.g. ``steps_to_closure``); unknown keys raise.
+    """
+
+    def __init__(self, world: SimWorld, mount: tuple[int, int] | None = None,
+                 offset: Pose = ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 1.0)), **params: Any) -> None:
+        known = {f.name for f in fields(ThreeFingerParams)}
+        unknown = sorted(set(params) - known)
+        if unknown:
+            raise ValueError(f"unknown three-finger gripper parameters {unknown}; known: {sorted(known)}")
+        self.model = ThreeFingerGripperModel(world, ThreeFingerParams(**params), mount=mount, offset=offset)
+
+    @property
+    def steps_to_closure(self) -> int:
+        return self.model.stepper.steps_to_closure
+
+    @property
+    def max_step_rate(self) -> float:
+        return self.model.stepper.max_step_rate
+
+    @property
+    def body(self) -> int:
+        """The gripper's pybullet body (for collision worlds and ``plant.watch``)."""
+        return self.model.body
+
+    @property
+    def tcp_local(self) -> tuple[float, float, float]:
+        """The grasp centre (axis l on the approach axis) in the gripper frame."""
+        return (0.0, 0.0, self.model.params.tcp_z)
+
+    def move_steps(self, steps: int) -> None:
+        self.model.stepper.move_steps(int(steps))
+
+    def move_to_steps(self, steps: int) -> None:
+        """Absolute move (pre-positioning near a fruit's size) at the travel acceleration."""
+        self.model.stepper.move_to(int(steps))
+
+    def open_fully(self) -> None:
+        self.model.stepper.move_to(0)
+
+    def stop(self) -> None:
+        self.model.stepper.stop()
+
+    def position_steps(self) -> int:
+        return self.model.stepper.position
+
+    def target_steps(self) -> int:
+        return self.model.stepper.target
+
+    def steps_for_width(self, diameter_m: float) -> int:
+        """Stepper position at which the pads just touch a centred sphere of this diameter."""
+        prm = self.model.params
+        closure = (prm.open_radius_m - diameter_m / 2.0) / prm.stroke_m
+        return int(round(min(1.0, max(0.0, closure)) * prm.steps_to_closure))

@@ -1,0 +1,1 @@
+"""pybullet models of the papers' grippers."""

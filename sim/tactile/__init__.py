@@ -1,0 +1,1 @@
+"""Tactile sensor models computed from pybullet contact geometry."""
