@@ -1,0 +1,76 @@
+"""The ``sim.pybullet`` simulation backend: one scene per episode, advanced by the runtime's clock.
+
+A robot profile with ``simulation: {driver: sim.pybullet, physics_hz: 240}`` builds this first;
+``start`` loads the scenario (with the ``--set scenario.*`` overrides) and builds the scene, and the
+drivers built after it find the world in ``robot.backend.scene``. The runtime then calls
+``advance_to(t)`` before every tick, drains the world's events into the trace and reads the
+fruit metrics at the end.
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+from dataclasses import dataclass
+from typing import Any
+
+from harvest_bt.sim.scenario import load_scenario
+from harvest_bt.sim.scene import Scene, build_scene
+
+from harvest_bt.errors import ConfigError, Location, Problem
+
+
+@dataclass(frozen=True)
+class PybulletParams:
+    """Profile parameters of the simulation: the physics rate and a fallback scenario.
+
+    ``scenario`` is used when neither the tree nor ``--scenario`` names one.
+    """
+
+    physics_hz: float = 240.0
+    scenario: str | None = None
+
+    def __post_init__(self) -> None:
+        if self.physics_hz <= 0:
+            raise ValueError(f"physics_hz must be positive, got {self.physics_hz}")
+
+
+class PybulletBackend:
+    """Owns the episode's Scene; ``Robot`` builds it as ``PybulletBackend(params, robot)``."""
+
+    capability = "simulation"
+    Params = PybulletParams
+
+    def __init__(self, params: PybulletParams, robot: Any) -> None:
+        self.params = params
+        self.scene: Scene | None = None
+
+    def start(self, scenario: str | None, seed: int, overrides: dict[str, str], gui: bool) -> None:
+        """Load and check the scenario, then build its world with the seed."""
+        name = scenario or self.params.scenario
+        if name is None:
+            raise ConfigError(Problem(Location("--scenario"), "a simulated robot needs a scenario: name one in the "
+                                      "tree, with --scenario, or as 'scenario' of the profile's simulation"))
+        self.scene = build_scene(load_scenario(name, overrides), seed, self.params.physics_hz, gui)
+
+    def advance_to(self, t: float) -> None:
+        self.scene.world.advance_to(t)
+
+    def drain_events(self) -> list[dict[str, Any]]:
+        return self.scene.world.drain_events()
+
+    def metrics(self) -> dict[str, Any]:
+        """Fruit outcomes from the ground truth: how many were ripe, detached, damaged, deposited, lost."""
+        counts: Counter = Counter()
+        for fruit in self.scene.world.fruits:
+            counts["fruits"] += 1
+            counts["ripe"] += fruit.ripe
+            counts["detached"] += not fruit.attached
+            counts["damaged"] += fruit.damaged
+            counts["deposited"] += fruit.deposited
+            counts["lost"] += fruit.lost
+        return dict(counts)
+
+    def close(self) -> None:
+        if self.scene is not None:
+            self.scene.world.close()
+            self.scene = None
