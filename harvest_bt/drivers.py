@@ -23,7 +23,14 @@ from harvest_bt.errors import ConfigError, DependencyMissing, Location, Problem
 ENTRY_POINT_GROUP = "harvest_bt.drivers"
 
 # The drivers that ship with harvest_bt: name -> (capability, "module:Class").
-BUILTIN_DRIVERS: dict[str, tuple[str, str]] = {}
+BUILTIN_DRIVERS: dict[str, tuple[str, str]] = {
+    "sim.pybullet": ("simulation", "harvest_bt.sim.backend:PybulletBackend"),
+    "sim.ur5": ("arm", "harvest_bt.sim.drivers.arm:SimUR5Driver"),
+    "sim.far_camera": ("far_camera", "harvest_bt.sim.drivers.camera:SimFarCameraDriver"),
+    "sim.hand_camera": ("hand_camera", "harvest_bt.sim.drivers.camera:SimHandCameraDriver"),
+    "sim.three_finger_pps": ("gripper", "harvest_bt.sim.drivers.three_finger:SimThreeFingerDriver"),
+    "sim.pps": ("tactile", "harvest_bt.sim.drivers.pps:SimPPSDriver"),
+}
 
 
 @dataclass(frozen=True)

@@ -7,9 +7,10 @@ interface. The PPS arrays on its fingers are a separate driver (``harvest_bt.sim
 
 from __future__ import annotations
 
-from dataclasses import fields
+from dataclasses import dataclass, fields
 from typing import Any
 
+from harvest_bt.errors import ConfigError, Location, Problem
 from harvest_bt.robots.interfaces.gripper import ThreeFingerGripper
 from harvest_bt.sim.grippers.three_finger import ThreeFingerGripperModel, ThreeFingerParams
 from harvest_bt.sim.world import SimWorld
@@ -77,3 +78,49 @@ class SimThreeFingerGripper(ThreeFingerGripper):
         prm = self.model.params
         closure = (prm.open_radius_m - diameter_m / 2.0) / prm.stroke_m
         return int(round(min(1.0, max(0.0, closure)) * prm.steps_to_closure))
+
+
+@dataclass(frozen=True)
+class ThreeFingerDriverParams(ThreeFingerParams):
+    """Profile parameters of ``sim.three_finger_pps``: the gripper model's, plus the force limit.
+
+    ``max_force_n`` is the crop's damage limit on the total grip force (10 N for strawberries,
+    Table II); force-regulating leaves read it and never command past it.
+    """
+
+    max_force_n: float = 10.0
+
+
+class SimThreeFingerDriver(SimThreeFingerGripper):
+    """The ``sim.three_finger_pps`` profile driver: the gripper welded to the arm's flange.
+
+    Built as ``SimThreeFingerDriver(params, robot)`` after the arm. It is mounted on the flange with
+    its approach axis along the tool's z, the arm ignores its contacts, and the crop watches it (so
+    a fruit shifts as the gripper arrives, and grip forces are checked against the damage limit).
+    The arm's ``tool_offset_m`` must put the TCP on the grasp centre (axis l).
+    """
+
+    capability = "gripper"
+    Params = ThreeFingerDriverParams
+
+    def __init__(self, params: ThreeFingerDriverParams, robot: Any) -> None:
+        arm = robot.drivers.get("arm")
+        if arm is None:
+            raise ConfigError(Problem(Location(robot.profile.file), "the gripper 'sim.three_finger_pps' mounts "
+                                      "on the arm: list 'arm' before 'gripper' in the profile"))
+        model_params = {f.name: getattr(params, f.name) for f in fields(ThreeFingerParams)}
+        super().__init__(robot.backend.scene.world, mount=(arm.body, arm.model.flange_link), **model_params)
+        self.max_force_n = params.max_force_n
+        tcp = self.tcp_local[2]
+        if abs(arm.params.tool_offset_m - tcp) > 1e-6:
+            raise ConfigError(Problem(robot.profile.drivers["arm"].loc, f"the arm's tool_offset_m is "
+                                      f"{arm.params.tool_offset_m} m but the gripper's grasp centre is {tcp} m "
+                                      f"from the flange: set tool_offset_m: {tcp}"))
+        arm.allow_contact(self.body)
+        crop = robot.backend.scene.crop
+        if hasattr(crop, "watch"):
+            crop.watch(self.body, tcp_local=self.tcp_local)
+
+    def safe_stop(self) -> None:
+        """Runtime hook: release the fruit (open to F_ref = 0)."""
+        self.open_fully()

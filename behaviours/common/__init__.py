@@ -1,0 +1,1 @@
+"""Helpers shared by several leaves (poses, target bookkeeping)."""

@@ -1,0 +1,1 @@
+"""Fruit detection: the ``detect`` leaf and its pluggable detector backends."""

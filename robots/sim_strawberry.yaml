@@ -1,0 +1,24 @@
+# The strawberry robot in simulation: a UR5 with the strawberry paper's three-finger gripper and
+# its pressure-profile sensors, a far camera over the row and a camera on the wrist.
+robot: sim_strawberry
+description: UR5, three-finger lead-screw gripper with 3 x 6 x 4 PPS arrays, far and hand RGB-D cameras
+tick_hz: 25                       # the paper's control loop (bounded by its capacitive sensors)
+simulation:
+  driver: sim.pybullet
+  physics_hz: 240
+arm:
+  driver: sim.ur5
+  tool_offset_m: 0.025            # flange to the grasp centre (axis l between PPS rows 3 and 4)
+  envelope_radius_m: 0.05         # the gripper's stand-in for planning
+  envelope_length_m: 0.06
+gripper:
+  driver: sim.three_finger_pps
+  max_force_n: 10.0               # Table II: above 10 N total grip force the fruit is damaged
+tactile:
+  driver: sim.pps
+  rate_hz: 25
+  noise_n: 0.01
+far_camera:
+  driver: sim.far_camera
+hand_camera:
+  driver: sim.hand_camera
