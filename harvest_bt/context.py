@@ -66,6 +66,7 @@ class RunContext:
     events: list[dict[str, Any]] = field(default_factory=list)
     metrics: Counter = field(default_factory=Counter)
     failures: Counter = field(default_factory=Counter)
+    last_failure: str | None = None
 
     def emit(self, node: str, event: str, fields: dict[str, Any]) -> None:
         self.events.append({"node": node, "event": event, **fields})

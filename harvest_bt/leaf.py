@@ -145,6 +145,14 @@ class Leaf(py_trees.behaviour.Behaviour):
             return
         self._bb.set(_absolute(binding.key), value, overwrite=True)
 
+    def failed(self, reason: str) -> Status:
+        """Return FAILURE with a reason: shown as feedback, and kept as the run's latest failure so a
+        recovery branch (``skip_target``) can say why it gave up."""
+        self.feedback_message = reason
+        if self.ctx is not None:
+            self.ctx.last_failure = f"{self.leaf_name}: {reason}"
+        return Status.FAILURE
+
     def fault(self, message: str) -> RuntimeFault:
         """A run-time fault naming this leaf: ``raise self.fault("gripper not responding")``."""
         return RuntimeFault(f"{self.path}: {message}")

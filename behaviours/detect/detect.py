@@ -112,7 +112,7 @@ class Detect(Leaf):
         return any(np.linalg.norm(np.subtract(detection.position, s)) < self.params.skip_radius_m for s in skipped)
 
     def _reachable(self, detection: Detection) -> bool:
-        base = self.arm.fk(np.zeros(len(self.arm.joint_names)))[:3, 3]
+        base = self.arm.base[:3, 3]
         pose = facing(detection.position, horizontal_from(base, detection.position))
         return bool(self.arm.ik(pose))
 

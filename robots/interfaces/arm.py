@@ -69,6 +69,11 @@ class Arm(ABC):
 
     @property
     @abstractmethod
+    def base(self) -> np.ndarray:
+        """World pose (4x4) of the arm's base frame."""
+
+    @property
+    @abstractmethod
     def velocity_limits(self) -> np.ndarray:
         """Fastest joint speeds (rad/s); every motion is timed to stay within them."""
 
