@@ -30,6 +30,7 @@ BUILTIN_DRIVERS: dict[str, tuple[str, str]] = {
     "sim.hand_camera": ("hand_camera", "harvest_bt.sim.drivers.camera:SimHandCameraDriver"),
     "sim.three_finger_pps": ("gripper", "harvest_bt.sim.drivers.three_finger:SimThreeFingerDriver"),
     "sim.pps": ("tactile", "harvest_bt.sim.drivers.pps:SimPPSDriver"),
+    "sim.workcell": ("workcell", "harvest_bt.sim.drivers.workcell:SimWorkcell"),
 }
 
 

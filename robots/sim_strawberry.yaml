@@ -9,8 +9,8 @@ simulation:
 arm:
   driver: sim.ur5
   tool_offset_m: 0.025            # flange to the grasp centre (axis l between PPS rows 3 and 4)
-  envelope_radius_m: 0.05         # the gripper's stand-in for planning
-  envelope_length_m: 0.06
+  envelope_radius_m: 0.045        # the gripper's stand-in for planning: palm radius
+  envelope_length_m: 0.04         # palm to fingertips
 gripper:
   driver: sim.three_finger_pps
   max_force_n: 10.0               # Table II: above 10 N total grip force the fruit is damaged
@@ -22,3 +22,5 @@ far_camera:
   driver: sim.far_camera
 hand_camera:
   driver: sim.hand_camera
+workcell:
+  driver: sim.workcell

@@ -27,7 +27,7 @@ class Scene:
         scenario: what it was built from.
         floor: the floor body.
         pedestal: the column under the arm's base (None if the base is at floor level).
-        crate: the scenario's crate (None if the crop module builds its own).
+        crate: the crate fruit is deposited in: the scenario's, or the one the crop module builds.
         crop: whatever the crop module's ``build`` returned (its plant model).
         robot_base: 4x4 world pose of the arm's base frame.
     """
@@ -61,6 +61,7 @@ def build_scene(scenario: Scenario, seed: int = 0, physics_hz: float = 240.0, gu
         if scenario.crate is not None:
             crate = props.add_crate(world.client, scenario.crate.position, scenario.crate.size)
         crop = importlib.import_module(f"{CROP_PACKAGE}.{scenario.crop}").build(world, scenario)
+        crate = crate or getattr(crop, "crate", None)  # a crop may bring its own crate
     except BaseException:
         world.close()
         raise

@@ -462,6 +462,32 @@ class PlanningJob:
             raise
         return self._state
 
+    def step_checks(self, checks: int) -> JobState:
+        """Plan until ``checks`` more validity checks have been made; return the new state.
+
+        A budget in checks instead of seconds makes the number of steps a query takes the same on
+        every machine and every run, so a behaviour tree that plans across ticks gives the same
+        trace for the same seed (the caller then bounds the total on its own clock). Planners that
+        cannot resume (``ONE_CALL_PLANNERS``) get the whole time limit in their first step.
+        """
+        if self.done:
+            return self._state
+        if self.settings.planner in ONE_CALL_PLANNERS:
+            return self.step(self.remaining_s)
+        target = self._checks[0] + max(1, int(checks))
+        try:
+            status, _ = self._solve(self.remaining_s, until=lambda: self._checks[0] >= target)
+            if self._ss.haveExactSolutionPath() and not self.settings.optimize:
+                self._succeed()
+            elif status.getStatus() in _TERMINAL_STATUSES:
+                self._fail(FailureReason.NO_PATH, f"planner returned {status.asString()}")
+            elif self.remaining_s < MIN_SLICE_S:
+                self._finish_at_time_limit()
+        except BaseException:
+            self._release()
+            raise
+        return self._state
+
     def cancel(self) -> None:
         """Stop a running job (a halted leaf): it becomes FAILED with reason CANCELLED."""
         if not self.done:
@@ -491,13 +517,20 @@ class PlanningJob:
             return self.remaining_s
         return min(budget_left, self.remaining_s)
 
-    def _solve(self, slice_s: float) -> tuple[ob.PlannerStatus, float]:
-        """One ``ss.solve`` of ``slice_s`` seconds; the first seeds OMPL and builds the problem (timed)."""
+    def _solve(self, slice_s: float, until: Callable[[], bool] | None = None) -> tuple[ob.PlannerStatus, float]:
+        """One ``ss.solve`` of at most ``slice_s`` seconds, ending early once ``until()`` is true; the
+        first seeds OMPL and builds the problem (timed)."""
         t0 = time.perf_counter()
         if self._ss is None:
             seed_ompl(self.settings.seed)
             self._ss = build_setup(self.query, _state_checker(self._valid, len(self.query.start)), self.settings)
-        status = solve(self._ss, slice_s, self.settings)
+        if until is None:
+            status = solve(self._ss, slice_s, self.settings)
+        else:
+            deadline = t0 + slice_s
+            pdef = self._ss.getProblemDefinition()
+            status = self._ss.solve(ob.PlannerTerminationCondition(
+                lambda: until() or time.perf_counter() > deadline or pdef.hasExactSolution()))
         took = time.perf_counter() - t0
         self._planning_time += took
         self._slices += 1

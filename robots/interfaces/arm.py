@@ -20,7 +20,7 @@ from abc import ABC, abstractmethod
 from collections.abc import Sequence
 from dataclasses import dataclass
 from enum import StrEnum
-from typing import Literal
+from typing import Literal, Protocol
 
 import numpy as np
 
@@ -128,3 +128,22 @@ class Arm(ABC):
     def tool_pose(self) -> np.ndarray:
         """World pose of the TCP now."""
         return self.fk(self.joint_positions())
+
+    def collision_world(self) -> CollisionChecker:
+        """The arm's model of its surroundings for planning, synced to the world now.
+
+        A simulated arm mirrors its world; a real arm needs a planning scene (a plant model from
+        perception) behind this method. Without one, planning leaves fail with this error.
+        """
+        raise NotImplementedError(f"{type(self).__name__} has no collision model for planning")
+
+
+class CollisionChecker(Protocol):
+    """What a planner needs of the arm's surroundings (``harvest_bt.sim.collision.CollisionWorld``)."""
+
+    def is_valid(self, q: Sequence[float] | np.ndarray, ignore_bodies: Sequence[int] = ()) -> bool:
+        """True if the arm at ``q`` touches nothing but ``ignore_bodies``."""
+
+    def bodies_near(self, point: Sequence[float] | np.ndarray, radius: float) -> list[int]:
+        """Obstacles within ``radius`` of ``point`` (to leave out a target fruit and its stem)."""
+

@@ -60,6 +60,7 @@ from typing import Any
 import numpy as np
 import pybullet as p
 
+from harvest_bt.sim import props
 from harvest_bt.sim.world import FruitTruth, SimWorld
 
 RIPE_RGBA = (0.80, 0.05, 0.09, 1.0)
@@ -195,7 +196,7 @@ class StrawberryPlant:
         self.fruits: list[Fruit] = []
         self.watched: list[Watched] = []
         self.plant_body = -1
-        self.crate_body = -1
+        self.crate: props.Crate | None = None
         self.floor_body = -1
         self._rest: np.ndarray | None = None
         world.add_step_hook(self._on_step)
@@ -332,9 +333,7 @@ class StrawberryPlant:
         self.world.emit("damage", fruit=fruit.truth.fruit_id, force_n=round(force, 4), cause=cause)
 
     def in_crate(self, position: np.ndarray) -> bool:
-        cx, cy = self.layout.crate_position
-        sx, sy, sz = self.layout.crate_size_m
-        return abs(position[0] - cx) < sx / 2 and abs(position[1] - cy) < sy / 2 and position[2] < sz + 0.02
+        return self.crate.contains(position)
 
     def _check_landing(self, fruit: Fruit, centre: np.ndarray) -> None:
         speed = np.linalg.norm(p.getBaseVelocity(fruit.truth.body, physicsClientId=self.world.client)[0])
@@ -365,12 +364,7 @@ def _build_static(world: SimWorld, plant: StrawberryPlant) -> None:
         yaw = world.rng.uniform(-0.6, 0.6)
         orn = p.getQuaternionFromEuler([world.rng.uniform(0.3, 0.6), 0.0, yaw])
         _box(world, (0.035, 0.06, 0.001), LEAF_RGBA, (x, oy + 0.05, oz + 0.05), orn)
-    cx, cy = lay.crate_position
-    sx, sy, sz = lay.crate_size_m
-    wall = 0.005
-    plant.crate_body = _box(world, (sx / 2, sy / 2, wall), (0.55, 0.35, 0.2, 1), (cx, cy, wall))
-    for dx, dy, hx, hy in ((sx / 2, 0, wall, sy / 2), (-sx / 2, 0, wall, sy / 2), (0, sy / 2, sx / 2, wall), (0, -sy / 2, sx / 2, wall)):
-        _box(world, (hx, hy, sz / 2), (0.55, 0.35, 0.2, 1), (cx + dx, cy + dy, sz / 2))
+    plant.crate = props.add_crate(cid, (*lay.crate_position, 0.0), lay.crate_size_m, wall=0.005)
     if lay.floor:
         plane = p.createCollisionShape(p.GEOM_PLANE, physicsClientId=cid)
         plant.floor_body = p.createMultiBody(0, plane, -1, (0, 0, 0), physicsClientId=cid)

@@ -10,6 +10,8 @@ from __future__ import annotations
 from dataclasses import dataclass, fields
 from typing import Any
 
+import pybullet as p
+
 from harvest_bt.errors import ConfigError, Location, Problem
 from harvest_bt.robots.interfaces.gripper import ThreeFingerGripper
 from harvest_bt.sim.grippers.three_finger import ThreeFingerGripperModel, ThreeFingerParams
@@ -117,9 +119,21 @@ class SimThreeFingerDriver(SimThreeFingerGripper):
                                       f"{arm.params.tool_offset_m} m but the gripper's grasp centre is {tcp} m "
                                       f"from the flange: set tool_offset_m: {tcp}"))
         arm.allow_contact(self.body)
+        self._ignore_arm_collisions(arm)
         crop = robot.backend.scene.crop
         if hasattr(crop, "watch"):
             crop.watch(self.body, tcp_local=self.tcp_local)
+
+    def _ignore_arm_collisions(self, arm: Any) -> None:
+        """No collisions between the gripper and any arm link, as ``SimArm.mount`` does.
+
+        The weld only filters the flange link; the palm's back face overlaps wrist_3_link, and that
+        contact (about 900 N) fought the weld and twisted the wrist 4 deg off every goal.
+        """
+        client = self.model.world.client
+        for link in range(-1, p.getNumJoints(arm.body, physicsClientId=client)):
+            for own in range(-1, len(self.model.finger_links)):
+                p.setCollisionFilterPair(arm.body, self.body, link, own, 0, physicsClientId=client)
 
     def safe_stop(self) -> None:
         """Runtime hook: release the fruit (open to F_ref = 0)."""

@@ -1,0 +1,1 @@
+"""Arm motion leaves: follow a planned trajectory, straight-line approach and retract, go home."""

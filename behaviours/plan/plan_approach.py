@@ -1,0 +1,125 @@
+"""``plan_approach``: a collision-free joint path to the pre-grasp pose of a target fruit.
+
+Reference: the sweet-pepper paper's approach to a picking point (seeds/002, III.C: the end-effector
+approaches along the grasp pose's axis); its failure (b), "the arm hit the plant", is what the
+validity check against the collision copy of the world prevents.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Literal
+
+import numpy as np
+from py_trees.common import Status
+
+from harvest_bt.behaviours.common.poses import backed_off, facing, horizontal_from
+from harvest_bt.behaviours.plan.joint_planner import FailureReason, JobState
+from harvest_bt.behaviours.plan.planning import PlanningLeaf, PlanningParams
+from harvest_bt.leaf import Port
+from harvest_bt.registry import register_leaf
+
+
+@dataclass(frozen=True)
+class PlanApproachParams(PlanningParams):
+    standoff_m: float = 0.08
+    """Distance of the pre-grasp pose from the fruit's centre, back along the approach axis."""
+    approach: Literal["horizontal", "from_below"] = "horizontal"
+    """Approach direction: horizontally from the robot's side, or straight up from below."""
+    segment_steps: int = 8
+    """Poses checked along the final straight approach (pre-grasp to grasp)."""
+    target_margin_m: float = 0.01
+    """Obstacles this close to the fruit's surface (its own peduncle, the fruit) may be touched on the
+    final approach, and only there."""
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if self.standoff_m <= 0 or self.segment_steps < 1 or self.target_margin_m < 0:
+            raise ValueError("standoff_m and segment_steps must be positive, target_margin_m not negative")
+
+
+@register_leaf("plan_approach")
+class PlanApproach(PlanningLeaf):
+    """Computes the pre-grasp pose for the target, solves IK, checks the goal and plans with OMPL.
+
+    The grasp pose faces the fruit along the approach direction (tool z) with the tool's x axis up;
+    the pre-grasp pose stands ``standoff_m`` back. Every IK solution of the pre-grasp pose from which
+    the straight final approach is reachable and free (the target fruit and its peduncle excluded,
+    on that segment only) is a goal; the joint path to one of them is planned in time slices
+    (``checks_per_tick``) against the collision copy of the world: plant stems, leaves, other
+    fruit, the crate, the floor and the arm itself.
+
+    Ports:
+        target (in): the fruit to approach (``position`` in metres, world frame; from ``detect``).
+        trajectory (out): joint waypoints from the present joints to the pre-grasp configuration.
+
+    Returns:
+        RUNNING while planning (the tree keeps ticking).
+        SUCCESS when a path is ready in ``trajectory``.
+        FAILURE with one of these reasons (also in the ``plan`` event): "IK unreachable" (no joint
+        solution of the pre-grasp pose, or the approach line leaves the workspace), "start in
+        collision", "goal in collision" (every pre-grasp configuration or approach line collides),
+        "goal out of bounds", "no path within the time limit".
+    """
+
+    Params = PlanApproachParams
+    ports = (
+        Port("target", "in", dict, "the fruit to approach: {position: [x, y, z], ...}"),
+        Port("trajectory", "out", list, "joint waypoints to the pre-grasp configuration"),
+    )
+
+    def initialise(self) -> None:
+        self._failure: str | None = None
+        target = self.read("target")
+        if not target or "position" not in target:
+            self._failure = "no target to approach"
+            return
+        position = np.asarray(target["position"], dtype=float)
+        grasp = facing(position, self._direction(position))
+        goals = self.arm.ik(backed_off(grasp, self.params.standoff_m))
+        if not goals:
+            self._failure = FailureReason.IK_UNREACHABLE.value
+            self.emit("plan", purpose="approach", reason=self._failure, detail="no IK solution of the pre-grasp pose")
+            return
+        checker = self.arm.collision_world()
+        radius = float(target.get("radius", 0.015))
+        target_bodies = tuple(checker.bodies_near(position, radius + self.params.target_margin_m))
+        free = [q for q in goals if self._line_free(q, grasp, checker, target_bodies)]
+        if not free:
+            self._failure = self._line_failure
+            self.emit("plan", purpose="approach", reason=self._failure, detail=self._line_detail)
+            return
+        self.start_plan(free, self.params)
+
+    def _direction(self, position: np.ndarray) -> np.ndarray:
+        if self.params.approach == "from_below":
+            return np.array([0.0, 0.0, 1.0])
+        return horizontal_from(self.arm.base[:3, 3], position)
+
+    def _line_free(self, q_pre: np.ndarray, grasp: np.ndarray, checker: Any, target_bodies: tuple) -> bool:
+        """Can the tool go straight from this pre-grasp configuration to the grasp pose?"""
+        q, steps = q_pre, self.params.segment_steps
+        for k in range(1, steps + 1):
+            solutions = self.arm.ik(backed_off(grasp, self.params.standoff_m * (1 - k / steps)), seed=q)
+            if not solutions or np.max(np.abs(solutions[0] - q)) > 0.5:  # no solution, or a flip of the arm
+                self._line_failure = FailureReason.IK_UNREACHABLE.value
+                self._line_detail = "the straight approach leaves the workspace"
+                return False
+            q = solutions[0]
+            if not checker.is_valid(q, target_bodies):
+                self._line_failure = FailureReason.GOAL_IN_COLLISION.value
+                self._line_detail = "the straight approach to the fruit collides"
+                return False
+        return True
+
+    def update(self) -> Status:
+        if self._failure is not None:
+            return self.failed(self._failure)
+        state = self.poll_plan()
+        if state is JobState.RUNNING:
+            return Status.RUNNING
+        self.emit_plan("approach")
+        if state is JobState.SUCCEEDED:
+            self.write("trajectory", self.job.result().path)
+            return Status.SUCCESS
+        return self.failed(self.plan_failure_reason())
