@@ -7,6 +7,7 @@ moves); ``run_episode`` then builds the robot and runs. The CLI, campaigns, benc
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
@@ -101,8 +102,9 @@ def prepare(config: EpisodeConfig) -> Prepared:
     return Prepared(config, mission, profile, scenario, scenario_overrides)
 
 
-def run_prepared(prepared: Prepared, substitute: Substitute | None = None,
-                 keep_trace: bool = False) -> tuple[RunResult, list[dict[str, Any]] | None]:
+def run_prepared(prepared: Prepared, substitute: Substitute | None = None, keep_trace: bool = False,
+                 setup_robot: Callable[[Robot], None] | None = None) -> tuple[RunResult, list[dict[str, Any]] | None]:
+    """Build the robot, run, close; ``setup_robot(robot)`` may change the world before the first tick."""
     config = prepared.config
     writer = TraceWriter(config.trace, keep=keep_trace)
     robot = None
@@ -110,6 +112,8 @@ def run_prepared(prepared: Prepared, substitute: Substitute | None = None,
         if prepared.profile is not None:
             robot = Robot(prepared.profile, prepared.scenario, config.seed, prepared.scenario_overrides,
                           gui=config.gui)
+            if setup_robot is not None:
+                setup_robot(robot)
         runtime = Runtime(prepared.mission, robot, tick_hz=prepared.tick_hz, seed=config.seed, trace=writer,
                           substitute=substitute, max_ticks=config.max_ticks)
         result = runtime.run()
@@ -120,7 +124,7 @@ def run_prepared(prepared: Prepared, substitute: Substitute | None = None,
     return result, writer.records
 
 
-def run_episode(config: EpisodeConfig, substitute: Substitute | None = None,
-                keep_trace: bool = False) -> tuple[RunResult, list[dict[str, Any]] | None]:
+def run_episode(config: EpisodeConfig, substitute: Substitute | None = None, keep_trace: bool = False,
+                setup_robot: Callable[[Robot], None] | None = None) -> tuple[RunResult, list[dict[str, Any]] | None]:
     """Prepare and run one episode; returns the result and, with ``keep_trace``, the trace records."""
-    return run_prepared(prepare(config), substitute, keep_trace)
+    return run_prepared(prepare(config), substitute, keep_trace, setup_robot)

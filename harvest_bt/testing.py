@@ -17,7 +17,7 @@ import fnmatch
 import json
 import os
 import tempfile
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from pathlib import Path
 from typing import Any
 
@@ -121,8 +121,13 @@ class Trace:
 
 def run_tree(tree: str | Path, *, ticks: int | None = None, substitute: dict[str, Iterable[str]] | None = None,
              sets: dict[str, Any] | None = None, robot: str | None = None, scenario: str | None = None,
-             seed: int = 0, trace_file: str | Path | None = None) -> Trace:
-    """Load and run a tree (a path, a packaged name, or YAML text) and return its trace."""
+             seed: int = 0, trace_file: str | Path | None = None,
+             setup_robot: Callable[[Any], None] | None = None) -> Trace:
+    """Load and run a tree (a path, a packaged name, or YAML text) and return its trace.
+
+    ``sets`` override mission parameters (and ``scenario.KEY`` scenario values); ``setup_robot``
+    is called with the built robot before the first tick, to change its world for a test.
+    """
     text_source = isinstance(tree, str) and "\n" in tree
     with tempfile.TemporaryDirectory() as tmp:
         if text_source:
@@ -133,7 +138,8 @@ def run_tree(tree: str | Path, *, ticks: int | None = None, substitute: dict[str
                                sets=tuple(f"{k}={json.dumps(v)}" for k, v in (sets or {}).items()),
                                trace=str(trace_file) if trace_file else None,
                                max_ticks=ticks or DEFAULT_MAX_TICKS)
-        _, records = run_episode(config, substitutions(substitute) if substitute else None, keep_trace=True)
+        _, records = run_episode(config, substitutions(substitute) if substitute else None, keep_trace=True,
+                                 setup_robot=setup_robot)
     return Trace(records or [])
 
 

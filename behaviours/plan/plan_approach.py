@@ -74,6 +74,11 @@ class PlanApproach(PlanningLeaf):
         if not target or "position" not in target:
             self._failure = "no target to approach"
             return
+        checker = self.arm.collision_world()
+        if not checker.is_valid(self.arm.joint_positions()):
+            self._failure = FailureReason.START_IN_COLLISION.value
+            self.emit("plan", purpose="approach", reason=self._failure, detail="the arm touches an obstacle now")
+            return
         position = np.asarray(target["position"], dtype=float)
         grasp = facing(position, self._direction(position))
         goals = self.arm.ik(backed_off(grasp, self.params.standoff_m))
@@ -81,7 +86,6 @@ class PlanApproach(PlanningLeaf):
             self._failure = FailureReason.IK_UNREACHABLE.value
             self.emit("plan", purpose="approach", reason=self._failure, detail="no IK solution of the pre-grasp pose")
             return
-        checker = self.arm.collision_world()
         radius = float(target.get("radius", 0.015))
         target_bodies = tuple(checker.bodies_near(position, radius + self.params.target_margin_m))
         free = [q for q in goals if self._line_free(q, grasp, checker, target_bodies)]

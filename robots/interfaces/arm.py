@@ -69,6 +69,11 @@ class Arm(ABC):
 
     @property
     @abstractmethod
+    def home(self) -> np.ndarray:
+        """The named home configuration (rad): clear of the plant, where missions start and end."""
+
+    @property
+    @abstractmethod
     def base(self) -> np.ndarray:
         """World pose (4x4) of the arm's base frame."""
 

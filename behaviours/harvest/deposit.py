@@ -1,0 +1,98 @@
+"""``deposit``: carry the held fruit to the crate, let it go, and check that it landed in the crate."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Literal
+
+import numpy as np
+from py_trees.common import Status
+
+from harvest_bt.behaviours.common.poses import facing
+from harvest_bt.behaviours.detect.colour import PRESETS, ColourDetector
+from harvest_bt.behaviours.motion.planned_move import PlannedMove
+from harvest_bt.behaviours.plan.planning import PlanningParams
+from harvest_bt.registry import register_leaf
+
+
+@dataclass(frozen=True)
+class DepositParams(PlanningParams):
+    crop: Literal["strawberry", "apple", "sweet_pepper"] = "strawberry"
+    """Whose colour the confirmation looks for in the crate."""
+    drop_height_m: float = 0.12
+    """Height of the tool centre point above the crate's rim when letting go."""
+    settle_s: float = 0.8
+    """Time for the fruit to fall and come to rest before looking."""
+    camera: Literal["hand", "far"] = "hand"
+    """The camera that looks into the crate (the hand camera looks down from the drop pose)."""
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if self.crop not in PRESETS:
+            raise ValueError(f"no colour thresholds for '{self.crop}' yet (have: {', '.join(PRESETS)})")
+        if self.drop_height_m <= 0 or self.settle_s <= 0:
+            raise ValueError("drop_height_m and settle_s must be positive")
+
+
+@register_leaf("deposit")
+class Deposit(PlannedMove):
+    """Plans and moves over the crate (tool pointing down), opens the gripper, waits for the fruit
+    to settle and looks into the crate with the camera: the fruit counts as deposited only if a
+    ripe fruit of the crop is seen inside the crate's footprint, below its rim.
+
+    The crate's place comes from the ``workcell`` capability (a surveyed fixture, not perception).
+    The held fruit and whatever is within 3 cm of the tool are left out of the planning world.
+
+    Returns:
+        RUNNING while planning, moving, opening and settling.
+        SUCCESS when the fruit is seen in the crate (the world's own ``deposit`` event, from ground
+        truth, appears in the trace beside the leaf's ``deposit_check``).
+        FAILURE when the crate is unreachable, the path cannot be planned or followed, or no fruit
+        is seen in the crate after letting go.
+    """
+
+    Params = DepositParams
+
+    @classmethod
+    def capabilities(cls, params: DepositParams) -> tuple[str, ...]:
+        return ("arm", "gripper", "workcell", f"{params.camera}_camera")
+
+    def bind(self, ctx: Any) -> None:
+        super().bind(ctx)
+        self.gripper = ctx.driver("gripper")
+        self.crate = ctx.driver("workcell").crate()
+        self.camera = ctx.driver(f"{self.params.camera}_camera")
+        self.detector = ColourDetector(PRESETS[self.params.crop])
+
+    def initialise(self) -> None:
+        self._phase = "carry"
+        self._failure: str | None = None
+        drop = self.crate.drop_point + np.array([0.0, 0.0, self.params.drop_height_m])
+        goals = self.arm.ik(facing(drop, (0.0, 0.0, -1.0), up=(1.0, 0.0, 0.0)))
+        if not goals:
+            self._failure = "the drop pose over the crate is unreachable (IK unreachable)"
+            return
+        held = self.arm.collision_world().bodies_near(self.arm.tool_pose()[:3, 3], 0.03)
+        self.begin_move(goals, self.params, "deposit", ignore=tuple(held))
+
+    def update(self) -> Status:
+        if self._failure is not None:
+            return self.failed(self._failure)
+        if self._phase == "carry":
+            status = self.tick_move()
+            if status is not Status.SUCCESS:
+                return status
+            self.gripper.open_fully()
+            self._phase, self._opened = "settle", self.now
+            return Status.RUNNING
+        if self.now - self._opened < self.params.settle_s - 1e-9:
+            return Status.RUNNING
+        return self._confirm()
+
+    def _confirm(self) -> Status:
+        seen = [d for d in self.detector.detect(self.camera.capture())
+                if d.label == "ripe" and self.crate.contains(np.asarray(d.position))]
+        self.emit("deposit_check", seen=len(seen), positions=[d.as_target()["position"] for d in seen])
+        if not seen:
+            return self.failed("no fruit seen in the crate after letting go")
+        return Status.SUCCESS
