@@ -31,6 +31,11 @@ BUILTIN_DRIVERS: dict[str, tuple[str, str]] = {
     "sim.three_finger_pps": ("gripper", "harvest_bt.sim.drivers.three_finger:SimThreeFingerDriver"),
     "sim.pps": ("tactile", "harvest_bt.sim.drivers.pps:SimPPSDriver"),
     "sim.workcell": ("workcell", "harvest_bt.sim.drivers.workcell:SimWorkcell"),
+    "sim.four_finger_finray": ("gripper", "harvest_bt.sim.drivers.four_finger:SimFourFingerDriver"),
+    "sim.taxel_array": ("tactile", "harvest_bt.sim.drivers.taxels:SimTaxelDriver"),
+    "sim.parallel_jaw": ("gripper", "harvest_bt.sim.drivers.parallel_jaw:SimParallelJawDriver"),
+    "sim.jaw_sensors": ("jaw_sensors", "harvest_bt.sim.drivers.jaw_sensors:SimJawSensorsDriver"),
+    "sim.swing_cutter": ("cutter", "harvest_bt.sim.drivers.cutter:SimSwingCutterDriver"),
 }
 
 
