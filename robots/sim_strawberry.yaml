@@ -9,7 +9,7 @@ simulation:
 arm:
   driver: sim.ur5
   tool_offset_m: 0.025            # flange to the grasp centre (axis l between PPS rows 3 and 4)
-  envelope_radius_m: 0.045        # the gripper's stand-in for planning: palm radius
+  envelope_radius_m: 0.04         # the gripper's stand-in for planning: its open fingers
   envelope_length_m: 0.04         # palm to fingertips
 gripper:
   driver: sim.three_finger_pps
@@ -20,7 +20,9 @@ tactile:
   noise_n: 0.01
 far_camera:
   driver: sim.far_camera
+  depth_noise_m: 0.002            # a structured-light RGB-D camera at half a metre
 hand_camera:
   driver: sim.hand_camera
+  depth_noise_m: 0.002
 workcell:
   driver: sim.workcell

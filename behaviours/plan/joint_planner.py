@@ -134,8 +134,8 @@ class PlannerSettings:
         time_limit: total planning seconds over all slices (simplification not included).
         resolution: radians; the largest joint-space distance between two checked states of a
             motion, and the spacing of the returned waypoints.
-        simplify: shorten and smooth the found path (OMPL's ``simplifyMax``: deterministic, not
-            time-bounded; it runs in the ``step`` that finds the path).
+        simplify: shorten the found path (OMPL's vertex reduction and partial shortcuts:
+            deterministic, not time-bounded; it runs in the ``step`` that finds the path).
         interpolate: return waypoints every ``resolution`` radians (True) or only the path's
             vertices (False).
         optimize: keep improving the path until the time limit (False: stop at the first
@@ -355,9 +355,16 @@ def seed_ompl(seed: int) -> None:
 
 def extract_path(ss: og.SimpleSetup, settings: PlannerSettings) -> tuple[list[list[float]], float]:
     """Simplify (optional) and interpolate the solution; return its waypoints as lists and its length."""
-    if settings.simplify:
-        ss.simplifySolution(0.0)  # 0: simplifyMax, a bounded number of passes, independent of time
     path = ss.getSolutionPath()
+    if settings.simplify:
+        # Vertex reduction and partial shortcuts: as short as OMPL's simplifyMax on the arm's
+        # queries (measured: 3.93 rad both) at a twentieth of its cost (1 ms against 24 ms), since
+        # simplifyMax's B-spline smoothing passes check the path over and over. Both draw from
+        # OMPL's seeded generator: deterministic.
+        simplifier = ss.getPathSimplifier()
+        simplifier.reduceVertices(path)
+        simplifier.partialShortcutPath(path)
+        del simplifier
     if settings.interpolate:
         path.interpolate()  # waypoints at most the longest valid segment (``resolution`` rad) apart
     dim = ss.getStateSpace().getDimension()

@@ -26,8 +26,8 @@ class PlanApproachParams(PlanningParams):
     """Distance of the pre-grasp pose from the fruit's centre, back along the approach axis."""
     approach: Literal["horizontal", "from_below"] = "horizontal"
     """Approach direction: horizontally from the robot's side, or straight up from below."""
-    segment_steps: int = 8
-    """Poses checked along the final straight approach (pre-grasp to grasp)."""
+    segment_steps: int = 6
+    """Configurations checked along the final straight approach (pre-grasp to grasp)."""
     target_margin_m: float = 0.01
     """Obstacles this close to the fruit's surface (its own peduncle, the fruit) may be touched on the
     final approach, and only there."""
@@ -88,7 +88,9 @@ class PlanApproach(PlanningLeaf):
             return
         radius = float(target.get("radius", 0.015))
         target_bodies = tuple(checker.bodies_near(position, radius + self.params.target_margin_m))
-        free = [q for q in goals if self._line_free(q, grasp, checker, target_bodies)]
+        self._line_failure = FailureReason.GOAL_IN_COLLISION.value
+        self._line_detail = "every pre-grasp configuration collides"
+        free = [q for q in goals if checker.is_valid(q) and self._line_free(q, grasp, checker, target_bodies)]
         if not free:
             self._failure = self._line_failure
             self.emit("plan", purpose="approach", reason=self._failure, detail=self._line_detail)
@@ -101,16 +103,20 @@ class PlanApproach(PlanningLeaf):
         return horizontal_from(self.arm.base[:3, 3], position)
 
     def _line_free(self, q_pre: np.ndarray, grasp: np.ndarray, checker: Any, target_bodies: tuple) -> bool:
-        """Can the tool go straight from this pre-grasp configuration to the grasp pose?"""
-        q, steps = q_pre, self.params.segment_steps
+        """Can the tool go straight from this pre-grasp configuration to the grasp pose?
+
+        One IK of the grasp pose, seeded at the pre-grasp configuration, and the joint-space line
+        between the two checked at ``segment_steps`` points: over a few centimetres it stays within
+        millimetres of the tool's straight line, which the arm then follows exactly.
+        """
+        solutions = self.arm.ik(grasp, seed=q_pre)
+        if not solutions or np.max(np.abs(solutions[0] - q_pre)) > 1.0:  # no solution, or the arm flips
+            self._line_failure = FailureReason.IK_UNREACHABLE.value
+            self._line_detail = "the straight approach leaves the workspace"
+            return False
+        steps = self.params.segment_steps
         for k in range(1, steps + 1):
-            solutions = self.arm.ik(backed_off(grasp, self.params.standoff_m * (1 - k / steps)), seed=q)
-            if not solutions or np.max(np.abs(solutions[0] - q)) > 0.5:  # no solution, or a flip of the arm
-                self._line_failure = FailureReason.IK_UNREACHABLE.value
-                self._line_detail = "the straight approach leaves the workspace"
-                return False
-            q = solutions[0]
-            if not checker.is_valid(q, target_bodies):
+            if not checker.is_valid(q_pre + (solutions[0] - q_pre) * k / steps, target_bodies):
                 self._line_failure = FailureReason.GOAL_IN_COLLISION.value
                 self._line_detail = "the straight approach to the fruit collides"
                 return False

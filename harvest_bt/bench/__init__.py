@@ -7,4 +7,6 @@ never to assert a speed).
 
 BENCHMARKS = {
     "ticks": "harvest_bt.bench.ticks",
+    "detect": "harvest_bt.bench.detect",
+    "plan": "harvest_bt.bench.plan",
 }
