@@ -99,6 +99,8 @@ def prepare(config: EpisodeConfig) -> Prepared:
             scenario = str(tree_path.parent / scenario)
     if scenario_overrides and not (profile and profile.simulated):
         raise ConfigError(Problem(Location("--set"), "scenario.* overrides need a simulated robot"))
+    if profile is not None and profile.simulated and hasattr(profile.simulation.cls, "check"):
+        profile.simulation.cls.check(profile.simulation.params, scenario, scenario_overrides)
     return Prepared(config, mission, profile, scenario, scenario_overrides)
 
 

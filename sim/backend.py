@@ -34,6 +34,14 @@ class PybulletParams:
             raise ValueError(f"physics_hz must be positive, got {self.physics_hz}")
 
 
+def _scenario_name(params: PybulletParams, scenario: str | None) -> str:
+    name = scenario or params.scenario
+    if name is None:
+        raise ConfigError(Problem(Location("--scenario"), "a simulated robot needs a scenario: name one in the "
+                                  "tree, with --scenario, or as 'scenario' of the profile's simulation"))
+    return name
+
+
 class PybulletBackend:
     """Owns the episode's Scene; ``Robot`` builds it as ``PybulletBackend(params, robot)``."""
 
@@ -44,12 +52,14 @@ class PybulletBackend:
         self.params = params
         self.scene: Scene | None = None
 
+    @staticmethod
+    def check(params: PybulletParams, scenario: str | None, overrides: dict[str, str]) -> None:
+        """Load and check the scenario without building anything (``harvest-bt validate``)."""
+        load_scenario(_scenario_name(params, scenario), overrides)
+
     def start(self, scenario: str | None, seed: int, overrides: dict[str, str], gui: bool) -> None:
         """Load and check the scenario, then build its world with the seed."""
-        name = scenario or self.params.scenario
-        if name is None:
-            raise ConfigError(Problem(Location("--scenario"), "a simulated robot needs a scenario: name one in the "
-                                      "tree, with --scenario, or as 'scenario' of the profile's simulation"))
+        name = _scenario_name(self.params, scenario)
         self.scene = build_scene(load_scenario(name, overrides), seed, self.params.physics_hz, gui)
 
     def advance_to(self, t: float) -> None:

@@ -9,4 +9,5 @@ BENCHMARKS = {
     "ticks": "harvest_bt.bench.ticks",
     "detect": "harvest_bt.bench.detect",
     "plan": "harvest_bt.bench.plan",
+    "sim": "harvest_bt.bench.sim",
 }

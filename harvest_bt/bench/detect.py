@@ -14,6 +14,7 @@ sees only the image, the depth and the intrinsics. Scoring (ground truth is used
 from __future__ import annotations
 
 import numpy as np
+import harvest_bt.sim  # noqa: F401  (imports pybullet without its banner)
 import pybullet as p
 
 from harvest_bt.behaviours.detect.colour import PRESETS, ColourDetector

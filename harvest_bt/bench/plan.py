@@ -18,6 +18,7 @@ import time
 
 import numpy as np
 import py_trees
+import harvest_bt.sim  # noqa: F401  (imports pybullet without its banner)
 import pybullet as p
 from py_trees.common import Status
 

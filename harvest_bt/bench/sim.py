@@ -1,0 +1,188 @@
+"""Simulation speed: real-time factor of an episode per crop, against bare pybullet stepping of its world.
+
+For each crop whose robot profile and standard scenario exist (``sim_strawberry`` +
+``strawberry_standard``, ``sim_apple`` + ``apple_standard``, ``sim_pepper`` +
+``sweet_pepper_standard``), two copies of the same world are built from the same seed:
+
+* **episode**: the robot built from its profile (every driver and every step hook active: the
+  arm's trajectory follower and collision check, the gripper, the tactile model and the crop's
+  detachment and damage checks) runs a tree through the runtime at the profile's tick rate,
+  untraced. The tree moves the arm back and forth, with ``move_to``, between home and a pre-grasp
+  pose 6-12 cm in front of a fruit (the first whose straight joint path from home is collision
+  free), so the crop's per-fruit checks run for the fruit the gripper comes near;
+* **bare**: the same bodies and constraints stepped with ``stepSimulation`` only: no step hooks,
+  no drivers' commands, no runtime.
+
+``rtf`` and ``bare_rtf`` are simulated seconds per wall-clock second (the tick loop only, not the
+world's construction); ``overhead = bare_rtf / rtf - 1`` is the extra wall time per simulated
+second that the models, drivers and runtime cost over bare stepping, as a fraction (0.25 = 25 %).
+Rounds alternate episode and bare in one process (so both see the same machine load) and medians
+are reported. Everything runs in one process on one core (pybullet steps on the calling thread).
+"""
+
+from __future__ import annotations
+
+import statistics
+import tempfile
+import time
+from collections.abc import Iterator
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pybullet as p
+
+from harvest_bt.errors import ConfigError
+from harvest_bt.loader import load_mission
+from harvest_bt.robot import Profile, Robot, load_profile, packaged
+from harvest_bt.runtime import DEFAULT_TICK_HZ, Runtime
+from harvest_bt.trace import TraceWriter
+
+# crop -> (robot profile, scenario); a crop is measured once both exist.
+CROPS: dict[str, tuple[str, str]] = {
+    "strawberry": ("sim_strawberry", "strawberry_standard"),
+    "apple": ("sim_apple", "apple_standard"),
+    "sweet_pepper": ("sim_pepper", "sweet_pepper_standard"),
+}
+STANDOFFS_M = (0.06, 0.08, 0.10, 0.12)
+PATH_CHECKS = 60
+SEED = 0
+
+
+def available_crops() -> Iterator[tuple[str, Path, str]]:
+    """(crop, profile file, scenario name) of every crop whose profile and scenario are there now."""
+    from harvest_bt.sim.scenario import scenario_names
+
+    scenarios = set(scenario_names())
+    for crop, (profile, scenario) in CROPS.items():
+        path = packaged("harvest_bt.robots", profile)
+        if path is not None and scenario in scenarios:
+            yield crop, path, scenario
+
+
+@dataclass
+class Swing:
+    """The benchmark's arm motion: home to ``goal`` and back, and what the goal is near."""
+
+    home: list[float]
+    goal: list[float]
+    near: str
+
+
+def _fruit_position(world: Any, fruit: Any) -> np.ndarray:
+    return np.array(p.getBasePositionAndOrientation(fruit.body, physicsClientId=world.client)[0])
+
+
+def _facing(target: np.ndarray, base: np.ndarray, standoff: float) -> np.ndarray:
+    """Tool pose ``standoff`` metres in front of ``target``, approaching horizontally from the base."""
+    z = target - base
+    z[2] = 0.0
+    z /= np.linalg.norm(z)
+    x = np.array([0.0, 0.0, 1.0])
+    pose = np.eye(4)
+    pose[:3, 0], pose[:3, 1], pose[:3, 2] = x, np.cross(z, x), z
+    pose[:3, 3] = target - standoff * z
+    return pose
+
+
+def choose_swing(robot: Robot) -> Swing:
+    """Home and a collision-free pre-grasp near a fruit (straight joint path), else a plain joint swing."""
+    arm = robot.drivers["arm"]
+    world = robot.backend.scene.world
+    home = arm.home
+    checker = arm.collision_world()
+    base = arm.base[:3, 3]
+    for fruit in world.fruits:
+        target = _fruit_position(world, fruit)
+        for standoff in STANDOFFS_M:
+            for q in arm.ik(_facing(target, base, standoff), seed=home):
+                path = (home + (q - home) * s for s in np.linspace(0.0, 1.0, PATH_CHECKS))
+                if all(checker.is_valid(x) for x in path):
+                    return Swing(home.tolist(), q.tolist(), f"fruit {fruit.fruit_id} at {standoff:.2f} m")
+    goal = home.copy()
+    goal[0] += 0.4  # no pre-grasp found: swing the base joint
+    return Swing(home.tolist(), goal.tolist(), "none (base-joint swing)")
+
+
+def swing_tree(swing: Swing) -> str:
+    """A tree that moves the arm there and back forever."""
+    return (
+        "tree: bench_sim\nroot:\n  repeat:\n    sequence:\n"
+        f"      - set: {{key: there, value: [{swing.goal}]}}\n"
+        "      - move_to: {trajectory: '{there}'}\n"
+        f"      - set: {{key: back, value: [{swing.home}]}}\n"
+        "      - move_to: {trajectory: '{back}'}\n"
+        "        name: move_back\n"
+        "  count: forever\n"
+    )
+
+
+def _episode(profile: Profile, scenario: str, tree: Path, ticks: int) -> tuple[float, dict[str, Any]]:
+    """Real-time factor of the swing tree on a freshly built robot, and what the run did."""
+    robot = Robot(profile, scenario, SEED)
+    try:
+        tick_hz = profile.tick_hz or DEFAULT_TICK_HZ
+        runtime = Runtime(load_mission(tree), robot, tick_hz=tick_hz, seed=SEED, trace=TraceWriter(),
+                          max_ticks=ticks)
+        result = runtime.run()
+        if result.status == "FAULT" or result.status == "FAILURE":
+            raise RuntimeError(f"the benchmark episode stopped: {result.reason}")
+        motions = robot.drivers["arm"].status().motion_id
+        return result.sim_time_s / result.wall_s, {"motions": motions, "sim_s": result.sim_time_s}
+    finally:
+        robot.close()
+
+
+def _bare(profile: Profile, scenario: str, seconds: float) -> float:
+    """Real-time factor of stepping the same world (same seed, same bodies) with stepSimulation only."""
+    robot = Robot(profile, scenario, SEED)
+    try:
+        world = robot.backend.scene.world
+        steps = int(round(seconds * world.physics_hz))
+        client = world.client
+        start = time.perf_counter()
+        for _ in range(steps):
+            p.stepSimulation(physicsClientId=client)
+        return steps * world.dt / (time.perf_counter() - start)
+    finally:
+        robot.close()
+
+
+def measure(crop: str, profile_path: Path, scenario: str, ticks: int, rounds: int) -> dict[str, Any]:
+    """rtf, bare_rtf and overhead of one crop, medians of ``rounds`` alternating rounds."""
+    profile = load_profile(profile_path)
+    robot = Robot(profile, scenario, SEED)
+    try:
+        swing = choose_swing(robot)
+    finally:
+        robot.close()
+    with tempfile.TemporaryDirectory() as tmp:
+        tree = Path(tmp) / "bench_sim.yaml"
+        tree.write_text(swing_tree(swing), encoding="utf-8")
+        episode, bare, info = [], [], {}
+        for _ in range(rounds):
+            rtf, info = _episode(profile, scenario, tree, ticks)
+            episode.append(rtf)
+            bare.append(_bare(profile, scenario, info["sim_s"]))
+    rtf, bare_rtf = statistics.median(episode), statistics.median(bare)
+    return {"rtf": round(rtf, 2), "bare_rtf": round(bare_rtf, 2), "overhead": round(bare_rtf / rtf - 1.0, 3),
+            "sim_s": info["sim_s"], "arm_motions": info["motions"], "near": swing.near,
+            "profile": profile.name, "scenario": scenario}
+
+
+def run(quick: bool = False) -> dict:
+    ticks, rounds = (50, 1) if quick else (1500, 5)
+    crops, skipped = {}, {}
+    for crop, (profile, scenario) in CROPS.items():
+        skipped[crop] = f"needs robots/{profile}.yaml and sim/scenarios/{scenario}.yaml"
+    for crop, profile_path, scenario in available_crops():
+        try:
+            crops[crop] = measure(crop, profile_path, scenario, ticks, rounds)
+            skipped.pop(crop)
+        except ConfigError as exc:  # a crop being built: its files exist but do not load yet
+            skipped[crop] = f"does not load: {exc.problems[0]}"
+        except Exception as exc:  # noqa: BLE001 - reported, so a half-built crop does not hide the others
+            skipped[crop] = f"failed: {type(exc).__name__}: {exc}"
+    return {"crops": crops, "not_measured": skipped, "ticks": ticks, "rounds": rounds,
+            "targets": {"rtf_min": 30.0, "overhead_max": 0.25}}
