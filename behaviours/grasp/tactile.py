@@ -12,11 +12,19 @@ Reposition rules, as read here (vectors in the tool frame, metres):
   forward (+z); ``T^k > 0`` (load towards the palm) moves it back (-z). The distance is that of the
   row holding the largest single taxel force from axis l: ``(|lever| - 1/2) * row_pitch`` (rows 3/4
   at half a pitch, rows 1/6 at 2.5 pitches). The finger deciding sign and row is the one with the
-  largest ``|T^k|``.
+  largest ``|T^k|``. That is the paper's rule (``estimate: max_row``); its distances come in steps
+  of one pitch (2.5, 7.5, 12.5 mm) and overshot an 11 mm offset by 1.5 mm in the sim, enough for
+  eq. 1 to fire again at 6 N. The default ``centroid`` takes the force-weighted mean row position
+  ``sum_i (i - 3.5) pitch F_i / sum_i F_i`` of that finger instead: the same rule with the foam's
+  spread over the rows used rather than discarded (moment over force, the lever of the load).
 * uneven (eq. 2): "translate in the direction that the strawberry approaches the finger with the
   least sum F^k". The fruit must come closer to that finger (relative to the gripper), so the tool
-  moves by ``-distance * u_k``, ``u_k`` the unit vector from the tool axis to finger k in the tool x-y
-  plane (the fruit then sits nearer finger k than before).
+  moves away from it, ``-u_k``, ``u_k`` the unit vector from the tool axis to finger k in the tool
+  x-y plane. Read continuously, so that two equally unloaded fingers give the direction between
+  them rather than one of them by noise: each finger's load is first divided by its share in a
+  centred grasp (eq. 4's ``a_k``: ``SF^1 : SF^2 : SF^3 = 1 : cos45 : cos45`` by force balance), and
+  the tool moves ``distance`` along ``sum_k (n_k - mean n) u_k``: away from the least loaded
+  fingers, towards the most loaded. With one finger clearly least loaded this is close to ``-u_k``.
 """
 
 from __future__ import annotations
@@ -26,7 +34,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from harvest_bt.behaviours.regulate.pps_forces import ROW_LEVERS, finger_totals
+from harvest_bt.behaviours.regulate.pps_forces import EQ4_WEIGHTS, ROW_LEVERS, finger_totals
 
 FINGER_ANGLES_DEG: tuple[float, float, float] = (0.0, 135.0, 225.0)
 """Finger k = 1, 2, 3 about the tool z axis, from the tool's +x (the gripper's layout)."""
@@ -65,16 +73,29 @@ def row_distance(row_index: int, row_pitch_m: float) -> float:
     return (abs(float(ROW_LEVERS[row_index])) - 0.5) * row_pitch_m
 
 
-def offset_reposition(data: np.ndarray, moments: np.ndarray, row_pitch_m: float) -> list[float]:
-    """Section 3.3's offset move: along tool z by the sign of T^k, to the row of the largest force."""
+ROW_POSITIONS: np.ndarray = np.arange(6) - 2.5
+"""Signed row centres in pitches from axis l: -2.5 for row 1 (fingertip), +2.5 for row 6 (palm)."""
+
+
+def offset_reposition(data: np.ndarray, moments: np.ndarray, row_pitch_m: float,
+                      estimate: str = "centroid") -> list[float]:
+    """Section 3.3's offset move: along tool z by the sign of T^k, by the load's distance from axis l."""
     k = int(np.argmax(np.abs(moments)))
-    rows = np.asarray(data[k], dtype=float).max(axis=1)
-    distance = row_distance(int(np.argmax(rows)), row_pitch_m)
+    finger = np.asarray(data[k], dtype=float)
+    if estimate == "max_row":
+        distance = row_distance(int(np.argmax(finger.max(axis=1))), row_pitch_m)
+    else:
+        rows = np.clip(finger.sum(axis=1), 0.0, None)
+        distance = abs(float(rows @ ROW_POSITIONS) / max(float(rows.sum()), 1e-9)) * row_pitch_m
     return [0.0, 0.0, math.copysign(distance, -float(moments[k]))]
 
 
 def uneven_reposition(data: np.ndarray, distance_m: float,
                       angles_deg: Sequence[float] = FINGER_ANGLES_DEG) -> list[float]:
-    """Section 3.3's uneven move: the fruit approaches the finger with the least total force."""
-    k = int(np.argmin(finger_totals(data)))
-    return [float(v) for v in -distance_m * finger_directions(angles_deg)[k]]
+    """Section 3.3's uneven move: the fruit approaches the least loaded fingers (see the module doc)."""
+    shares = finger_totals(data) / np.asarray(EQ4_WEIGHTS, dtype=float)
+    direction = (shares - shares.mean()) @ finger_directions(angles_deg)
+    norm = float(np.linalg.norm(direction))
+    if norm <= 1e-3 * max(float(np.abs(shares).mean()), 1e-9):      # balanced: no direction to move in
+        return [0.0, 0.0, 0.0]
+    return [float(v) for v in distance_m * direction / norm]

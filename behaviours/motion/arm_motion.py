@@ -17,6 +17,22 @@ from harvest_bt.leaf import Leaf
 from harvest_bt.robots.interfaces.arm import MotionState
 
 
+MOVING = "moving"
+DONE = "done"
+
+
+def motion_outcome(arm: Any, motion_id: int) -> str:
+    """``MOVING``, ``DONE``, or why motion ``motion_id`` did not complete (replaced, stopped, failed)."""
+    status = arm.status()
+    if status.motion_id != motion_id:
+        return f"motion {motion_id} was replaced by another command"
+    if status.state is MotionState.MOVING:
+        return MOVING
+    if status.state is MotionState.SUCCEEDED:
+        return DONE
+    return status.reason or status.state.value
+
+
 class ArmMotion(Leaf):
     """Base of the motion leaves; subclasses implement ``start_motion() -> motion id``."""
 
@@ -45,16 +61,15 @@ class ArmMotion(Leaf):
             return self.failed(self._error)
         if self._motion is None:
             return Status.SUCCESS
-        status = self.arm.status()
-        if status.state is MotionState.SUCCEEDED:
+        outcome = motion_outcome(self.arm, self._motion)
+        if outcome == MOVING:
+            self._trace_progress(self.arm.progress())
+            return Status.RUNNING
+        if outcome == DONE:
             self.emit("motion", action="done", kind=self.leaf_name, duration_s=round(self.now - self._started, 4))
             return Status.SUCCESS
-        if status.state is MotionState.FAILED or status.state is MotionState.IDLE:
-            reason = status.reason or "the arm stopped"
-            self.emit("motion", action="failed", kind=self.leaf_name, reason=reason)
-            return self.failed(f"the arm could not follow: {reason}")
-        self._trace_progress(self.arm.progress())
-        return Status.RUNNING
+        self.emit("motion", action="failed", kind=self.leaf_name, reason=outcome)
+        return self.failed(f"the arm could not follow: {outcome}")
 
     def _trace_progress(self, progress: float) -> None:
         quarters = min(3, int(progress * 4))

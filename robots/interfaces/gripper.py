@@ -14,11 +14,18 @@ Conventions every implementation keeps:
 
 from __future__ import annotations
 
+import math
 from abc import ABC, abstractmethod
 
 
 class ThreeFingerGripper(ABC):
-    """One stepper on a lead screw that moves three fingers together."""
+    """One stepper on a lead screw that moves three fingers together.
+
+    ``max_force_n`` is the crop's damage limit on the grip force (Table II: 10 N for strawberries),
+    set from the robot profile; force-regulating leaves never command closing at or above it.
+    """
+
+    max_force_n: float = math.inf
 
     @property
     @abstractmethod
@@ -36,6 +43,16 @@ class ThreeFingerGripper(ABC):
 
         The target is clamped to the travel ``[0, steps_to_closure]``. Returns at once.
         """
+
+    @abstractmethod
+    def move_to_steps(self, steps: int) -> None:
+        """Move to the absolute position ``steps`` (clamped to the travel) at the driver's travel
+        acceleration: a fast pre-close to a fruit's size or an opening. Returns at once."""
+
+    @abstractmethod
+    def steps_for_width(self, diameter_m: float) -> int:
+        """The position at which the pads just touch a centred sphere of this diameter (the
+        mechanism's calibration: lead-screw pitch and finger geometry)."""
 
     @abstractmethod
     def open_fully(self) -> None:

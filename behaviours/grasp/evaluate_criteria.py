@@ -1,0 +1,201 @@
+"""``evaluate_criteria``: the strawberry paper's grasp evaluation (Algorithm 1's criteria check, eq. 3).
+
+Reference: seeds/000_55cf54c4477cfe0b.txt, section 3.3 (eqs. 1 and 2, Fig. 9), eq. 3 and
+Algorithm 1; ALGORITHMS.md section 1.
+
+Reading of the formulas (``harvest_bt.behaviours.regulate.pps_forces``):
+
+* eq. 1, offset: the signed moment about axis l, ``T^k = sum_i lever_i sum_j F_ij^k`` with levers
+  -3, -2, -1 for rows 1-3 (fingertip side) and +1, +2, +3 for rows 4-6 (palm side). As printed
+  both halves are positive, which fires on every centred 6 N grasp and has no sign to reposition
+  by; the signed form fires on ``|T^k| > T_crit`` (3 N x row units).
+* eq. 2, uneven: ``dF^k = |SF^k - SF^(k+1)|`` with k cyclic, fires on ``dF^k > F_crit`` (3 N).
+* eq. 3: F_ref = 0 once a criterion fires, else ``f_ref`` (6 N); written to ``force_ref`` on
+  every checked frame so the regulator beside this leaf follows the decision.
+* both criteria on the same frame: offset is reported (a fruit at the fingertips can slip out,
+  the paper's reason for eq. 1), its reposition along z is tried first.
+
+Departures from the paper, on by default (parameters; ``share_min: 0``, ``balanced: false`` and
+``frames: 1``, ``offset_estimate: max_row`` give the paper's method exactly; the thresholds stay the paper's 3 and 3 N):
+
+* ``share_min`` (load-share form of eq. 2): the paper's fruit was held by an operator, so an
+  off-centre fruit built up force on two fingers until dF passed 3 N. A hanging fruit yields
+  instead: a finger pushing it sideways meets only the peduncle's pendulum stiffness, and in the sim
+  one finger carried 2.6 N for ten seconds while the other two read zero (dF < 3 N: missed). The
+  share form compares each finger's load with its share in a centred grasp: force balance with
+  fingers at 0/135/225 deg gives ``SF^1 : SF^2 : SF^3 = 1 : cos45 : cos45``, eq. 4's weights ``a_k``,
+  so ``n_k = SF^k / a_k`` are equal for a centred fruit (within 15 % in the sim). It fires once the
+  most loaded finger carries ``share_load_n`` and ``min n_k < share_min * max n_k``.
+* ``balanced`` (eq. 2 on balanced loads): dF^k is taken over ``b_k = SF^k * mean(a) / a_k``, which
+  are equal for a centred fruit, instead of over SF^k. Unbalanced, a centred 6 N grasp already has
+  ``SF^1 - SF^2 = 0.41 SF^2 = 2.2 N`` of the 3 N margin (finger 1 opposes two fingers at 45 deg),
+  which is why the paper's false positives are common; in the sim a centred grasp at F_eq 6.2 N
+  reached dF 3.16 N and fired. The ``dF`` the event reports is the one the criterion used.
+* ``offset_estimate: centroid``: the offset move's distance from the row centroid of the load, not
+  the row of the largest taxel (see ``harvest_bt.behaviours.grasp.tactile``).
+* ``frames``: a criterion must hold on that many consecutive frames (rejects one noisy frame).
+* ``min_force_n``: no check below this F_eq.
+
+The reposition vector (tool frame, m) follows Section 3.3; see ``harvest_bt.behaviours.grasp.tactile``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Literal
+
+import numpy as np
+from py_trees.common import Status
+
+from harvest_bt.behaviours.grasp.tactile import (FINGER_ANGLES_DEG, FrameReader, offset_reposition,
+                                                 uneven_reposition)
+from harvest_bt.behaviours.regulate.pps_forces import (EQ4_WEIGHTS, equivalent_force, finger_totals, offset_moments,
+                                                       uneven_differences)
+from harvest_bt.leaf import Leaf, Port
+from harvest_bt.registry import register_leaf
+
+
+@dataclass(frozen=True)
+class EvaluateCriteriaParams:
+    t_crit: float = 3.0
+    """eq. 1 threshold on |T^k| (N x row units)."""
+    f_crit: float = 3.0
+    """eq. 2 threshold on dF^k (N)."""
+    f_ref: float = 6.0
+    """F_ref written while no criterion fires (eq. 3)."""
+    row_pitch_m: float = 0.005
+    """PPS row pitch along the finger: converts the offset rule's row distance into metres."""
+    offset_estimate: Literal["centroid", "max_row"] = "centroid"
+    """Offset move distance: the load's row centroid, or the paper's row of the largest force."""
+    uneven_distance_m: float = 0.006
+    """Length of the uneven-distribution move (the paper gives its direction only)."""
+    finger_angles_deg: tuple[float, float, float] = FINGER_ANGLES_DEG
+    """Fingers 1-3 about the tool z axis from tool +x."""
+    min_force_n: float = 0.0
+    """Check only frames with F_eq at least this (0: every frame, as the paper)."""
+    frames: int = 3
+    """Consecutive frames a criterion must fire on before it counts (1: the paper)."""
+    balanced: bool = True
+    """eq. 2 over the finger loads divided by their centred-grasp shares (false: raw SF^k, the paper)."""
+    share_min: float = 0.25
+    """Load-share uneven check: fires when min n_k < share_min * max n_k (0: off, the paper)."""
+    share_load_n: float = 0.3
+    """The load-share check needs at least this total force on the most loaded finger (N)."""
+
+    def __post_init__(self) -> None:
+        if self.t_crit <= 0 or self.f_crit <= 0 or self.frames < 1 or self.row_pitch_m <= 0:
+            raise ValueError("t_crit, f_crit and row_pitch_m must be positive and frames at least 1")
+
+
+@register_leaf("evaluate_criteria")
+class EvaluateCriteria(Leaf):
+    """Checks eqs. 1 and 2 on every new PPS frame until the grasp is secure.
+
+    Ports:
+        secure (inout, optional): read every tick; True (from ``fuzzy_regulate``) ends the checks.
+            Written False when the leaf starts, so a secure flag of an earlier grasp never counts.
+        force_ref (out, optional): eq. 3: ``f_ref`` while no criterion fires, 0 once one fires.
+        criterion (out, optional): ``offset`` or ``uneven`` when one fired, else None.
+        reposition (out, optional): the Section 3.3 move, [x, y, z] in the tool frame (m).
+
+    Events: ``criteria`` {fired: offset|uneven, T, dF, F_eq, reposition} when one fires;
+    ``criteria`` {fired: null, T, dF, F_eq} once when the grasp became secure.
+
+    Returns:
+        RUNNING while the grasp is not secure and no criterion fired (also before the first frame).
+        FAILURE when a criterion fired (the tree releases and repositions; the reason is in the
+            feedback message).
+        SUCCESS once ``secure`` is True: the checks stop (Fig. 10, t_4).
+
+    Failure modes: a dead sensor never fires (the regulator then never gets secure: bound the
+    grasp with a ``timeout``).
+    """
+
+    Params = EvaluateCriteriaParams
+    ports = (
+        Port("secure", "inout", bool, "the grasp is secure (checks stop)", required=False),
+        Port("force_ref", "out", float, "F_ref by eq. 3: f_ref, or 0 once a criterion fired", required=False),
+        Port("criterion", "out", str, "offset or uneven when one fired, else None", required=False),
+        Port("reposition", "out", list, "Section 3.3 reposition move [x, y, z], tool frame, m", required=False),
+    )
+    requires = ("tactile",)
+
+    def bind(self, ctx: Any) -> None:
+        self.frames = FrameReader(ctx.driver("tactile"))
+        self._weights = np.asarray(EQ4_WEIGHTS, dtype=float)
+
+    def initialise(self) -> None:
+        self.frames.reset()
+        self._streak = {"offset": 0, "uneven": 0}
+        self._last: tuple[np.ndarray, np.ndarray, float] | None = None
+        self.write("secure", False)
+        self.write("force_ref", self.params.f_ref)
+        self.write("criterion", None)
+
+    def update(self) -> Status:
+        if self.read("secure", False):
+            return self._secured()
+        frame = self.frames.fresh()
+        if frame is None:
+            return Status.RUNNING
+        moments = offset_moments(frame.data)
+        f_eq = equivalent_force(frame.data)
+        self._totals = finger_totals(frame.data)
+        diffs = self._differences(frame.data)
+        self._last = (moments, diffs, f_eq)
+        fired = self._fired(moments, diffs, f_eq)
+        if fired is None:
+            self.write("force_ref", self.params.f_ref)
+            return Status.RUNNING
+        return self._fire(fired, frame.data, moments, diffs, f_eq)
+
+    # -- small steps ---------------------------------------------------------------------------
+    def _fired(self, moments: np.ndarray, diffs: np.ndarray, f_eq: float) -> str | None:
+        """Which criterion fires on this frame (after the gate and the consecutive-frame rule)."""
+        gated = f_eq < self.params.min_force_n
+        now = {"offset": not gated and float(np.abs(moments).max()) > self.params.t_crit,
+               "uneven": not gated and (float(diffs.max()) > self.params.f_crit or self._share_fires())}
+        for name, firing in now.items():
+            self._streak[name] = self._streak[name] + 1 if firing else 0
+        for name in ("offset", "uneven"):
+            if self._streak[name] >= self.params.frames:
+                return name
+        return None
+
+    def _differences(self, data: np.ndarray) -> np.ndarray:
+        """dF^k of eq. 2, over raw or balanced finger loads (see the module docstring)."""
+        if not self.params.balanced:
+            return uneven_differences(data)
+        balanced = self._totals * self._weights.mean() / self._weights
+        return np.abs(balanced - np.roll(balanced, -1))
+
+    def _share_fires(self) -> bool:
+        """The load-share form of eq. 2 (see the module docstring); False when switched off."""
+        prm = self.params
+        if prm.share_min <= 0.0 or float(self._totals.max()) < prm.share_load_n:
+            return False
+        shares = self._totals / self._weights
+        return float(shares.min()) < prm.share_min * float(shares.max())
+
+    def _fire(self, fired: str, data: np.ndarray, moments: np.ndarray, diffs: np.ndarray, f_eq: float) -> Status:
+        if fired == "offset":
+            move = offset_reposition(data, moments, self.params.row_pitch_m, self.params.offset_estimate)
+        else:
+            move = uneven_reposition(data, self.params.uneven_distance_m, self.params.finger_angles_deg)
+        self.write("force_ref", 0.0)
+        self.write("criterion", fired)
+        self.write("reposition", move)
+        self.emit("criteria", fired=fired, T=_rounded(moments), dF=_rounded(diffs), F_eq=round(f_eq, 4),
+                  reposition=[round(v, 5) for v in move])
+        self.feedback_message = f"{fired} criterion fired at F_eq {f_eq:.2f} N"
+        return Status.FAILURE
+
+    def _secured(self) -> Status:
+        moments, diffs, f_eq = self._last if self._last is not None else (np.zeros(3), np.zeros(3), 0.0)
+        self.emit("criteria", fired=None, T=_rounded(moments), dF=_rounded(diffs), F_eq=round(f_eq, 4))
+        self.feedback_message = "secure: criteria checks stopped"
+        return Status.SUCCESS
+
+
+def _rounded(values: np.ndarray) -> list[float]:
+    return [round(float(v), 4) for v in values]

@@ -1,0 +1,92 @@
+"""``preshape``: a fast absolute pre-close to just outside the target's size, so force control starts near contact.
+
+Reference: seeds/000_55cf54c4477cfe0b.txt, section 3.4 ("the motion of the fingers should be
+quasistatic to avoid damage") and section 4 (the stepper driver controls position, velocity and
+acceleration). The fuzzy loop's relative moves are quasi-static (the driver's control
+acceleration), far too slow to close the whole stroke; an absolute move at the travel acceleration
+brings the pads to ``gap_m`` from a centred fruit of the detector's estimated radius.
+
+Safety without ground truth: the detector's radius can be wrong, so the PPS is watched during the
+move and the motor stops as soon as any finger's total force SF^k reaches ``contact_n``; the leaf
+never closes past first contact at travel speed. (Not F_eq: a fruit hanging off-centre between
+fingers 2 and 3 loads only them, and F_eq's weights 0.707 / 2.41 let them push it 10 mm along the
+fingers before F_eq reached the threshold, in the sim.)
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+from py_trees.common import Status
+
+from harvest_bt.behaviours.grasp.tactile import FrameReader
+from harvest_bt.behaviours.regulate.pps_forces import finger_totals
+from harvest_bt.leaf import Leaf, Port
+from harvest_bt.registry import register_leaf
+
+
+@dataclass(frozen=True)
+class PreshapeParams:
+    gap_m: float = 0.001
+    """Gap left between each pad and a centred fruit of the target's radius (m)."""
+    contact_n: float = 0.3
+    """Total force on any one finger at which the pre-close stops early: it touches the fruit (N)."""
+
+    def __post_init__(self) -> None:
+        if self.gap_m < 0 or self.contact_n <= 0:
+            raise ValueError("gap_m must not be negative and contact_n must be positive")
+
+
+@register_leaf("preshape")
+class Preshape(Leaf):
+    """Pre-closes the fingers at travel speed to ``gap_m`` outside the target's diameter.
+
+    Ports:
+        target (in): the fruit, a dict with ``radius`` (m) estimated by the detector.
+
+    Events: ``preshape`` {to_steps, stopped_at, contact} when done.
+
+    Returns:
+        RUNNING while the fingers move.
+        SUCCESS when the pads are at the width, or stopped early on contact (a finger's SF^k >= contact_n).
+        FAILURE if the target has no usable radius.
+        A halt stops the motor where it is.
+    """
+
+    Params = PreshapeParams
+    ports = (Port("target", "in", dict, "the fruit: a dict with 'radius' (m)"),)
+    requires = ("gripper", "tactile")
+
+    def bind(self, ctx: Any) -> None:
+        self.gripper = ctx.driver("gripper")
+        self.frames = FrameReader(ctx.driver("tactile"))
+        self._active = False
+
+    def initialise(self) -> None:
+        self.frames.reset()
+        self._active = True
+        target = self.read("target", None) or {}
+        radius = target.get("radius") if isinstance(target, dict) else None
+        self.goal = None if radius is None or radius <= 0 else \
+            self.gripper.steps_for_width(2.0 * (float(radius) + self.params.gap_m))
+        if self.goal is not None:
+            self.gripper.move_to_steps(self.goal)
+
+    def update(self) -> Status:
+        if self.goal is None:
+            self.feedback_message = "the target has no radius to pre-close to"
+            return Status.FAILURE
+        frame = self.frames.fresh()
+        contact = frame is not None and float(finger_totals(frame.data).max()) >= self.params.contact_n
+        if contact:
+            self.gripper.stop()
+        if contact or not self.gripper.is_moving():
+            self.emit("preshape", to_steps=self.goal, stopped_at=self.gripper.position_steps(), contact=contact)
+            return Status.SUCCESS
+        return Status.RUNNING
+
+    def terminate(self, new_status: Status) -> None:
+        if self._active and new_status == Status.INVALID:
+            self.gripper.stop()
+        self._active = False

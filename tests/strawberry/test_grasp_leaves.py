@@ -1,0 +1,169 @@
+"""The grasp leaves on the simulated strawberry robot: outcomes come from the physics, the tool is put
+on the fruit by the harness (ground truth, as the paper's operator guides the gripper)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from grasp_harness import fruit_position, robot_at_fruit, run_on, tcp_in_tool
+
+from harvest_bt.sim.crops.strawberry import tension_strength
+
+ALGORITHM_1 = """
+sequence:
+  - set: {key: target, value: {radius: %(radius)f}}
+  - retry:
+      sequence:
+        - preshape: {target: "{target}", gap_m: 0.0}
+        - selector:
+            - parallel:
+                - evaluate_criteria: {secure: "{secure}", force_ref: "{force_ref}", criterion: "{criterion}",
+                                      reposition: "{reposition}"}
+                - fuzzy_regulate: {force_ref: "{force_ref}", secure: "{secure}"}
+              policy: all
+              name: grasp
+            - force_failure:
+                sequence:
+                  - release: {target: "{target}"}
+                  - reposition: {reposition: "{reposition}"}
+    attempts: 3
+    name: attempts
+"""
+GRASP = "sequence/attempts/sequence/selector/grasp"
+
+
+def _algorithm_1(robot, fruit, ticks=700):
+    return run_on(robot, ALGORITHM_1 % {"radius": fruit.radius}, ticks)
+
+
+def test_a_correct_grasp_gets_secure_without_any_criterion():
+    robot, fruit = robot_at_fruit(seed=2)
+    try:
+        trace = _algorithm_1(robot, fruit)
+        assert trace.status == "SUCCESS"
+        criteria = trace.events("criteria")
+        assert [e["fired"] for e in criteria] == [None]
+        forces = trace.events("force", node_glob=f"{GRASP}/fuzzy_regulate")
+        ticked = [s for s in trace.statuses(f"{GRASP}/fuzzy_regulate") if s is not None]
+        assert len(forces) == len(ticked) > 50                         # one force event per tick
+        f_eq = np.array([e["F_eq"] for e in forces])
+        assert 5.82 <= f_eq[-1] <= 6.18 and f_eq.max() < 7.0             # secure band, Table IV's 7 N
+        assert not trace.events("damage") and not fruit.truth.damaged
+        assert trace.first_tick(GRASP, "SUCCESS") == criteria[0]["tick"]
+    finally:
+        robot.close()
+
+
+def test_the_regulator_never_pushes_past_the_damage_limit_and_a_halt_stops_the_motor():
+    robot, fruit = robot_at_fruit(seed=4)
+    try:
+        gripper = robot.drivers["gripper"]
+        trace = run_on(robot, """
+sequence:
+  - set: {key: target, value: {radius: %f}}
+  - preshape: {target: "{target}", gap_m: 0.0}
+  - timeout:
+      fuzzy_regulate: {f_ref: 12.0, finish_when_secure: false}
+    seconds: 10.0
+""" % fruit.radius, 600)
+        assert trace.status == "FAILURE"                                # the timeout halted it
+        forces = trace.events("force")
+        assert {e["F_ref"] for e in forces} == {gripper.max_force_n - 2.0}
+        assert max(e["F_eq"] for e in forces) < gripper.max_force_n
+        assert not trace.events("damage") and not fruit.truth.damaged
+        assert not gripper.is_moving()
+    finally:
+        robot.close()
+
+
+def test_an_offset_fruit_fires_offset_below_2n_then_release_reposition_and_regrasp_succeed():
+    robot, fruit = robot_at_fruit(seed=2, disturbances={"approach_offset_mm": [8, 12]})
+    try:
+        before = tcp_in_tool(robot, fruit_position(robot, fruit))
+        trace = _algorithm_1(robot, fruit)
+        first = trace.events("criteria")[0]
+        assert first["fired"] == "offset" and first["F_eq"] < 2.0
+        assert max(abs(t) for t in first["T"]) > 3.0
+        assert first["reposition"][2] > 0.0 and first["reposition"][:2] == [0.0, 0.0]   # forward, along z
+        trace.assert_event_order(["criteria", "release", "reposition", "criteria"])
+        assert trace.status == "SUCCESS" and trace.events("criteria")[-1]["fired"] is None
+        after = tcp_in_tool(robot, fruit_position(robot, fruit))
+        assert abs(before[2]) > 0.008 and abs(after[2]) < 0.004         # the fruit now sits on axis l
+        assert not fruit.truth.damaged
+    finally:
+        robot.close()
+
+
+def test_an_uneven_fruit_fires_uneven_and_the_move_points_at_the_fruit():
+    robot, fruit = robot_at_fruit(seed=9, disturbances={"lateral_offset_mm": [8, 12]})
+    try:
+        offset = tcp_in_tool(robot, fruit_position(robot, fruit))
+        trace = _algorithm_1(robot, fruit)
+        first = trace.events("criteria")[0]
+        assert first["fired"] == "uneven" and first["F_eq"] < 2.0
+        move = np.array(first["reposition"])
+        cosine = np.dot(move[:2], offset[:2]) / np.linalg.norm(offset[:2]) / np.linalg.norm(move)
+        assert move[2] == 0.0 and cosine > 0.5                          # towards the fruit, within 60 deg
+        assert trace.events("release")[0]["tick"] == first["tick"]      # released on the same tick
+    finally:
+        robot.close()
+
+
+TWIST = """
+sequence:
+  - set: {key: target, value: {radius: %(radius)f}}
+  - preshape: {target: "{target}", gap_m: 0.0}
+  - parallel:
+      - evaluate_criteria: {secure: "{secure}", force_ref: "{force_ref}"}
+      - fuzzy_regulate: {force_ref: "{force_ref}", secure: "{secure}"}
+    policy: all
+  - parallel:
+      - fuzzy_regulate: {finish_when_secure: false}
+      - twist_detach: {%(twist)s}
+    policy: one
+"""
+
+
+@pytest.mark.parametrize("twist, low, high, bend", [
+    ("technique: B", 2.4, 5.1, (40.0, 95.0)),                      # Table I technique B: 1.57-5.10 N
+    ("technique: A, retract_frame: down", 12.5, 15.5, (0.0, 10.0)),  # pure tension: 13.94 N at 2.17 mm
+])
+def test_twist_detach_technique_b_needs_a_quarter_of_the_pull_of_technique_a(twist, low, high, bend):
+    robot, fruit = robot_at_fruit(seed=4, disturbances={"stem_diameter_mm": [2.17, 2.17],
+                                                        "peduncle_tilt_deg": [0, 0]})
+    try:
+        trace = run_on(robot, TWIST % {"radius": fruit.radius, "twist": twist}, 700)
+        assert trace.status == "SUCCESS", trace.result
+        (detach,) = trace.events("detach")
+        assert low <= detach["force_n"] <= high and bend[0] <= detach["bend_deg"] <= bend[1]
+        assert tension_strength(2.17) == pytest.approx(13.94, abs=0.01)
+        motion = trace.events("detach_motion")
+        assert [m["phase"] for m in motion] == ["start", "done"] and motion[-1]["F_eq"] > 4.0
+        assert not fruit.truth.attached and not fruit.truth.damaged
+    finally:
+        robot.close()
+
+
+def test_twist_detach_fails_with_a_reason_when_nothing_is_held():
+    robot, fruit = robot_at_fruit(seed=4)
+    try:
+        trace = run_on(robot, "twist_detach: {technique: B}\n", 200)
+        assert trace.status == "FAILURE"
+        assert "grip lost during the rotate" in trace.result["reason"]
+        assert trace.events("detach_motion")[-1]["phase"] == "failed"
+        assert not robot.drivers["arm"].status().state.value == "moving"
+    finally:
+        robot.close()
+
+
+def test_leaves_fail_clearly_on_bad_inputs():
+    robot, fruit = robot_at_fruit(seed=4)
+    try:
+        no_radius = run_on(robot, "sequence:\n  - set: {key: t, value: {}}\n  - preshape: {target: '{t}'}\n", 20)
+        assert no_radius.result["reason"] == "sequence/preshape failed: the target has no radius to pre-close to"
+        too_far = run_on(robot, "sequence:\n  - set: {key: v, value: [0.0, 0.0, 0.05]}\n"
+                                "  - reposition: {reposition: '{v}'}\n", 20)
+        assert too_far.result["reason"] == "sequence/reposition failed: reposition of 50.0 mm exceeds 30 mm"
+    finally:
+        robot.close()
