@@ -5,7 +5,7 @@ PYTHON ?= $(shell command -v python3.11 || command -v python3)
 VENV := .venv
 BIN := $(VENV)/bin
 INSTALLED := $(VENV)/.installed
-DEMO_TREE ?= examples/first_tree.yaml
+DEMO_TREE ?= strawberry
 
 .PHONY: demo test install clean
 

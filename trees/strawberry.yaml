@@ -1,0 +1,92 @@
+# Harvest every ripe strawberry of a table-top row: the strawberry paper's mission
+# (seeds/000: Algorithm 1's tactile grasp with fuzzy force control, technique B detachment).
+#   harvest-bt run strawberry --trace strawberry.jsonl
+tree: strawberry
+description: find ripe fruit, plan the approach, grasp by Algorithm 1, bend and pull it off, drop it in the crate
+robot: sim_strawberry
+scenario: strawberry_standard
+params:
+  force_ref: 6.0            # F_ref of Algorithm 1 (N)
+  grasp_attempts: 4         # grasps per fruit: the first, then at most 3 repositions
+  standoff_m: 0.08          # pre-grasp distance from the fruit's centre
+  approach_speed_m_s: 0.08
+  preshape_gap_m: 0.004     # the fingers close to this gap around the fruit on the way
+  detach_angle_deg: 60      # technique B: bend the stem this far towards the sepal...
+  detach_retract_m: 0.05    # ...then pull back this far
+
+subtrees:
+  # Algorithm 1: read the sensors every period; while no criterion fires, regulate F_eq to F_ref
+  # with the fuzzy controller; when one fires, F_ref = 0: release and reposition, then grasp again.
+  # Secure (error within 3 % for a while) ends the checks.
+  algorithm_1:
+    params: {force_ref: 6.0, attempts: 4}
+    root:
+      selector:
+        - retry:
+            sequence:
+              - preshape: {target: "{target}", gap_m: 0.0}
+              - selector:
+                  - parallel:
+                      - evaluate_criteria: {secure: "{secure}", force_ref: "{force_ref}",
+                                            criterion: "{criterion}", reposition: "{reposition}",
+                                            f_ref: $force_ref}
+                      - fuzzy_regulate: {force_ref: "{force_ref}", secure: "{secure}", f_ref: $force_ref}
+                    policy: all
+                    name: grasp
+                  - force_failure:
+                      sequence:
+                        - release: {target: "{target}"}
+                        - reposition: {reposition: "{reposition}"}
+                    name: reposition_gripper
+          attempts: $attempts
+          name: secure_grasp
+        - give_up: {reason: "not graspable: a criterion fired on every grasp"}
+
+  pick_fruit:
+    params: {force_ref: 6.0, attempts: 4, standoff_m: 0.08, approach_speed_m_s: 0.08, preshape_gap_m: 0.004,
+             detach_angle_deg: 60.0, detach_retract_m: 0.05}
+    root:
+      sequence:
+        - plan_approach: {target: "{target}", standoff_m: $standoff_m, trajectory: "{approach_path}"}
+        - parallel:                      # the fingers pre-close while the arm moves to the pre-grasp pose
+            - move_to: {trajectory: "{approach_path}"}
+            - preshape: {target: "{target}", gap_m: $preshape_gap_m}
+          policy: all
+          name: move_and_preshape
+        - approach: {distance_m: $standoff_m, speed_m_s: $approach_speed_m_s}
+        - subtree: algorithm_1
+          params: {force_ref: $force_ref, attempts: $attempts}
+        - parallel:                      # keep the force regulated while the wrist bends the stem
+            - fuzzy_regulate: {f_ref: $force_ref, finish_when_secure: false}
+            - twist_detach: {technique: B, axis: pitch, angle_deg: $detach_angle_deg, retract_m: $detach_retract_m}
+          policy: one
+          name: detach
+        - deposit: {crop: strawberry}
+
+  give_up_fruit:                         # let go, back off, remember the fruit and why, go on
+    root:
+      sequence:
+        - force_success: {release: {}}
+        - force_success: {retract: {distance_m: 0.05}}
+        - skip_target: {target: "{target}", skipped: "{skipped}"}
+
+root:
+  sequence:
+    - selector:
+        - repeat:
+            sequence:
+              - detect: {crop: strawberry, camera: far, targets: "{targets}", nothing_ripe: "{plant_picked}",
+                         skipped: "{skipped}"}
+              - select_target: {targets: "{targets}", target: "{target}"}
+              - selector:
+                  - subtree: pick_fruit
+                    params: {force_ref: $force_ref, attempts: $grasp_attempts, standoff_m: $standoff_m,
+                             approach_speed_m_s: $approach_speed_m_s, preshape_gap_m: $preshape_gap_m,
+                             detach_angle_deg: $detach_angle_deg, detach_retract_m: $detach_retract_m}
+                  - subtree: give_up_fruit
+            name: next_fruit
+          count: forever
+          name: harvest_loop
+        - check: {key: plant_picked, equals: true}
+          name: nothing_ripe_left        # the loop ends when no ripe fruit is left in view
+    - home: {}
