@@ -145,12 +145,13 @@ class Leaf(py_trees.behaviour.Behaviour):
             return
         self._bb.set(_absolute(binding.key), value, overwrite=True)
 
-    def failed(self, reason: str) -> Status:
-        """Return FAILURE with a reason: shown as feedback, and kept as the run's latest failure so a
-        recovery branch (``skip_target``) can say why it gave up."""
+    def failed(self, reason: str, *, named: bool = True) -> Status:
+        """Return FAILURE with a reason: shown as feedback, and kept as the run's latest failure
+        (``"leaf_name: reason"``, or the reason alone with ``named=False``) so a recovery branch
+        (``skip_target``) can say why it gave up."""
         self.feedback_message = reason
         if self.ctx is not None:
-            self.ctx.last_failure = f"{self.leaf_name}: {reason}"
+            self.ctx.last_failure = f"{self.leaf_name}: {reason}" if named else reason
         return Status.FAILURE
 
     def fault(self, message: str) -> RuntimeFault:

@@ -26,4 +26,4 @@ class GiveUp(Leaf):
     Params = GiveUpParams
 
     def update(self) -> Status:
-        return self.failed(self.params.reason)
+        return self.failed(self.params.reason, named=False)
