@@ -1,4 +1,4 @@
-"""``harvest-bt``: run, validate, show, trace, campaign and benchmark missions.
+"""``harvest-bt``: run, snapshot, validate, show, trace, campaign and benchmark missions.
 
 Exit codes: 0 success, 1 mission failure or unfinished, 2 invalid input (each problem printed as
 ``FILE:LINE:COL: message``), 3 run-time fault (one line of explanation).
@@ -13,7 +13,7 @@ import json
 import sys
 from typing import Any
 
-from harvest_bt.errors import ConfigError, HarvestBTError, RuntimeFault
+from harvest_bt.errors import ConfigError, HarvestBTError, Location, Problem, RuntimeFault
 
 EXIT_OK, EXIT_FAILED, EXIT_INVALID, EXIT_FAULT = 0, 1, 2, 3
 
@@ -38,7 +38,20 @@ def _parser() -> argparse.ArgumentParser:
     _episode_args(run)
     run.add_argument("--seed", type=int, default=0, help="fixes every random choice (default 0)")
     run.add_argument("--trace", help="write the tick trace to this JSON-lines file")
-    run.add_argument("--gui", action="store_true", help="open the pybullet GUI (needs a display)")
+    run.add_argument("--gui", action="store_true", help="open the pybullet GUI (needs a display), paced to real time")
+    run.add_argument("--record", metavar="FILE", help="render the episode off-screen to FILE.mp4 or FILE.gif")
+    run.add_argument("--record-camera", metavar="NAME", default=None,
+                     help="view (default), side, top, far, hand or a camera capability of the profile")
+    run.add_argument("--record-fps", metavar="N", type=float, default=None,
+                     help="frames per second of simulated time (default 10; taken every round(tick_hz / N) ticks)")
+
+    snapshot = sub.add_parser("snapshot", help="render the initial scene of a scenario to a PNG")
+    snapshot.add_argument("--scenario", required=True, help="scenario name or file")
+    snapshot.add_argument("--out", required=True, help="the PNG file to write")
+    snapshot.add_argument("--robot", help="a simulated robot profile to stand in the scene (default: no robot)")
+    snapshot.add_argument("--camera", default="view", help="view (default), side, top, far, or with --robot hand")
+    snapshot.add_argument("--seed", type=int, default=0)
+    snapshot.add_argument("--set", dest="sets", action="append", default=[], metavar="scenario.KEY=VALUE")
 
     validate = sub.add_parser("validate", help="check tree files without running them")
     validate.add_argument("files", nargs="+")
@@ -82,7 +95,7 @@ def _episode_config(args: argparse.Namespace, **extra: Any):
 def cmd_run(args: argparse.Namespace) -> int:
     from harvest_bt.episode import run_episode
 
-    config = _episode_config(args, seed=args.seed, trace=args.trace, gui=args.gui)
+    config = _episode_config(args, seed=args.seed, trace=args.trace, gui=args.gui, **_record_options(args))
     result, _ = run_episode(config)
     summary = result.summary()
     if args.json:
@@ -90,6 +103,8 @@ def cmd_run(args: argparse.Namespace) -> int:
     else:
         print(f"{result.status} after {result.ticks} ticks ({result.sim_time_s:.2f} s on the clock, "
               f"{result.wall_s:.2f} s of wall time)")
+        if config.record:
+            print(f"  recorded: {config.record} ({config.record_camera} camera)")
         for key, value in summary.items():
             if key not in ("status", "ticks", "sim_time_s", "wall_s"):
                 print(f"  {key}: {value}")
@@ -97,6 +112,28 @@ def cmd_run(args: argparse.Namespace) -> int:
         print(f"harvest-bt: fault: {result.reason}; the robot was stopped safely", file=sys.stderr)
         return EXIT_FAULT
     return EXIT_OK if result.status == "SUCCESS" else EXIT_FAILED
+
+
+def _record_options(args: argparse.Namespace) -> dict[str, Any]:
+    """EpisodeConfig's record fields from ``--record``, ``--record-camera`` and ``--record-fps``."""
+    from harvest_bt.record import DEFAULT_CAMERA, DEFAULT_FPS
+
+    if args.record is None:
+        given = [name for name, value in (("--record-camera", args.record_camera), ("--record-fps", args.record_fps))
+                 if value is not None]
+        if given:
+            raise ConfigError([Problem(Location(name), "needs --record FILE") for name in given])
+        return {}
+    return {"record": args.record, "record_camera": args.record_camera or DEFAULT_CAMERA,
+            "record_fps": DEFAULT_FPS if args.record_fps is None else args.record_fps}
+
+
+def cmd_snapshot(args: argparse.Namespace) -> int:
+    from harvest_bt.snapshot import snapshot
+
+    width, height = snapshot(args.scenario, args.out, args.robot, args.camera, args.seed, tuple(args.sets))
+    print(f"{args.out}: {width} x {height}, {args.camera} camera")
+    return EXIT_OK
 
 
 def cmd_validate(args: argparse.Namespace) -> int:
@@ -212,7 +249,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-COMMANDS = {"run": cmd_run, "validate": cmd_validate, "show": cmd_show, "trace": cmd_trace,
+COMMANDS = {"run": cmd_run, "snapshot": cmd_snapshot, "validate": cmd_validate, "show": cmd_show, "trace": cmd_trace,
             "campaign": cmd_campaign, "leaves": cmd_leaves, "schema": cmd_schema, "bench": cmd_bench}
 
 

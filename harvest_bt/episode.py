@@ -16,7 +16,7 @@ from harvest_bt.build import Substitute
 from harvest_bt.errors import ConfigError, Location, Problem
 from harvest_bt.loader import Mission, load_mission
 from harvest_bt.robot import Profile, Robot, check_mission_fits, load_profile, resolve
-from harvest_bt.runtime import DEFAULT_MAX_TICKS, DEFAULT_TICK_HZ, RunResult, Runtime
+from harvest_bt.runtime import DEFAULT_MAX_TICKS, DEFAULT_TICK_HZ, RealTimePacer, RunResult, Runtime, TickObserver
 from harvest_bt.trace import TraceWriter
 
 SCENARIO_PREFIX = "scenario."
@@ -35,6 +35,9 @@ class EpisodeConfig:
     max_ticks: int = DEFAULT_MAX_TICKS
     tick_hz: float | None = None
     gui: bool = False
+    record: str | None = None  # --record FILE.gif|.mp4 (harvest_bt.record)
+    record_camera: str = "view"
+    record_fps: float = 10.0
 
     def with_seed(self, seed: int) -> EpisodeConfig:
         return replace(self, seed=seed)
@@ -101,7 +104,24 @@ def prepare(config: EpisodeConfig) -> Prepared:
         raise ConfigError(Problem(Location("--set"), "scenario.* overrides need a simulated robot"))
     if profile is not None and profile.simulated and hasattr(profile.simulation.cls, "check"):
         profile.simulation.cls.check(profile.simulation.params, scenario, scenario_overrides)
+    if config.gui:
+        _check_gui(profile)
+    if config.record is not None:
+        from harvest_bt.record import check_options
+
+        check_options(config.record, config.record_camera, config.record_fps, profile)
     return Prepared(config, mission, profile, scenario, scenario_overrides)
+
+
+def _check_gui(profile: Profile | None) -> None:
+    """``--gui`` needs a simulated robot whose simulation can open a window here (a display)."""
+    if profile is None or not profile.simulated:
+        raise ConfigError(Problem(Location("--gui"), "the GUI needs a simulated robot (a profile with 'simulation:')"))
+    unavailable = getattr(profile.simulation.cls, "gui_unavailable", None)
+    reason = unavailable() if unavailable is not None else None
+    if reason:
+        raise ConfigError(Problem(Location("--gui"), f"cannot open the pybullet GUI: {reason}; run without "
+                                  "--gui, or watch a recording made with --record FILE.mp4"))
 
 
 def run_prepared(prepared: Prepared, substitute: Substitute | None = None, keep_trace: bool = False,
@@ -109,20 +129,32 @@ def run_prepared(prepared: Prepared, substitute: Substitute | None = None, keep_
     """Build the robot, run, close; ``setup_robot(robot)`` may change the world before the first tick."""
     config = prepared.config
     writer = TraceWriter(config.trace, keep=keep_trace)
-    robot = None
+    robot = recorder = None
     try:
         if prepared.profile is not None:
             robot = Robot(prepared.profile, prepared.scenario, config.seed, prepared.scenario_overrides,
                           gui=config.gui)
             if setup_robot is not None:
                 setup_robot(robot)
+        observers: list[TickObserver] = []
+        if config.record is not None:
+            from harvest_bt.record import Recorder
+
+            recorder = Recorder(robot, config.record, config.record_camera, config.record_fps, prepared.tick_hz)
+            observers.append(recorder)
+        if config.gui:
+            observers.append(RealTimePacer())
         runtime = Runtime(prepared.mission, robot, tick_hz=prepared.tick_hz, seed=config.seed, trace=writer,
-                          substitute=substitute, max_ticks=config.max_ticks)
+                          substitute=substitute, max_ticks=config.max_ticks, observers=observers)
         result = runtime.run()
     finally:
         writer.close()
-        if robot is not None:
-            robot.close()
+        try:
+            if recorder is not None:
+                recorder.close()
+        finally:
+            if robot is not None:
+                robot.close()
     return result, writer.records
 
 

@@ -5,15 +5,21 @@ and the simulation advances by one period between ticks; with a real robot it is
 run ends when the root returns SUCCESS or FAILURE, or after ``max_ticks`` (UNFINISHED). A fault (a
 driver, sensor or leaf raising) halts the tree, stops the robot safely and ends the run with FAULT
 and a one-line reason; the trace keeps every tick before it.
+
+Tick observers (``observers=``) watch a run without taking part in it: after every tick the runtime
+calls ``observer.on_tick(tick, t)``; an observer must not change the world or the tree (the
+recorder of ``--record`` renders the world, ``RealTimePacer`` paces a ``--gui`` run to the wall
+clock), so a run gives the same trace with or without them.
 """
 
 from __future__ import annotations
 
 import platform
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from importlib import metadata
-from typing import Any
+from typing import Any, Protocol
 
 import py_trees
 from py_trees.common import Status
@@ -48,6 +54,32 @@ class RunResult:
         return out
 
 
+class TickObserver(Protocol):
+    """Called after every tick with the tick's number and its time on the runtime's clock."""
+
+    def on_tick(self, tick: int, t: float) -> None: ...
+
+
+class RealTimePacer:
+    """A tick observer that holds a simulated run back to real time (``rate`` times it), for watching.
+
+    It sleeps until the wall clock since the first tick has caught up with ``t / rate``; a run
+    slower than that is not held back. It reads no state and changes none.
+    """
+
+    def __init__(self, rate: float = 1.0) -> None:
+        self.rate = rate
+        self._start: float | None = None
+
+    def on_tick(self, tick: int, t: float) -> None:
+        now = time.monotonic()
+        if self._start is None:
+            self._start = now - t / self.rate
+        delay = self._start + t / self.rate - now
+        if delay > 0:
+            time.sleep(delay)
+
+
 def versions() -> dict[str, str]:
     found = {"python": platform.python_version()}
     for package in ("harvest-bt", "py_trees", "pybullet", "ompl"):
@@ -63,7 +95,7 @@ class Runtime:
 
     def __init__(self, mission: Mission, robot: Any = None, *, tick_hz: float = DEFAULT_TICK_HZ,
                  seed: int = 0, trace: TraceWriter | None = None, substitute: Substitute | None = None,
-                 max_ticks: int = DEFAULT_MAX_TICKS) -> None:
+                 max_ticks: int = DEFAULT_MAX_TICKS, observers: Sequence[TickObserver] = ()) -> None:
         self.mission = mission
         self.robot = robot
         self.period = 1.0 / tick_hz
@@ -71,6 +103,7 @@ class Runtime:
         self.seed = seed
         self.max_ticks = max_ticks
         self.trace = trace or TraceWriter()
+        self.observers = tuple(observers)
         simulated = robot is None or robot.simulated
         clock = SimClock(self.period) if simulated else WallClock(self.period)
         self.ctx = RunContext(clock=clock, robot=robot, seed=seed, params=dict(mission.params))
@@ -89,7 +122,7 @@ class Runtime:
         tracing = self.trace.active
         if tracing:
             self.trace.write(self.header())
-        clock, robot, root = self.ctx.clock, self.robot, self.root
+        clock, robot, root, observers = self.ctx.clock, self.robot, self.root, self.observers
         running: list[py_trees.behaviour.Behaviour] = []
         status, reason, tick = "UNFINISHED", None, 0
         clock.start()
@@ -100,6 +133,8 @@ class Runtime:
                 if robot is not None:
                     robot.advance_to(clock.now)
                 running = self._tick(tick, running, tracing)
+                for observer in observers:
+                    observer.on_tick(tick, clock.now)
                 if root.status in (Status.SUCCESS, Status.FAILURE):
                     status = root.status.value
                     reason = self._failed_leaf() if root.status is Status.FAILURE else None

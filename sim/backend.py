@@ -15,6 +15,7 @@ from typing import Any
 
 from harvest_bt.sim.scenario import load_scenario
 from harvest_bt.sim.scene import Scene, build_scene
+from harvest_bt.sim.world import gui_unavailable
 
 from harvest_bt.errors import ConfigError, Location, Problem
 
@@ -47,6 +48,8 @@ class PybulletBackend:
 
     capability = "simulation"
     Params = PybulletParams
+    gui_unavailable = staticmethod(gui_unavailable)
+    """Why ``start(..., gui=True)`` cannot open the GUI here, or None (checked before a run starts)."""
 
     def __init__(self, params: PybulletParams, robot: Any) -> None:
         self.params = params
@@ -61,6 +64,10 @@ class PybulletBackend:
         """Load and check the scenario, then build its world with the seed."""
         name = _scenario_name(self.params, scenario)
         self.scene = build_scene(load_scenario(name, overrides), seed, self.params.physics_hz, gui)
+        if gui:
+            from harvest_bt.sim.render import aim_gui
+
+            aim_gui(self.scene)
 
     def advance_to(self, t: float) -> None:
         self.scene.world.advance_to(t)

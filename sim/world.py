@@ -11,14 +11,20 @@ deterministic.
 
 from __future__ import annotations
 
+import ctypes
+import ctypes.util
 import hashlib
+import os
 import struct
+import sys
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 import pybullet as p
+
+from harvest_bt.errors import HarvestBTError
 
 
 @dataclass
@@ -39,13 +45,40 @@ class FruitTruth:
 StepHook = Callable[["SimWorld"], None]
 
 
+def gui_unavailable() -> str | None:
+    """Why the pybullet GUI cannot open here, or None if it can.
+
+    On Linux pybullet's GUI needs an X display; without one it ends the whole process (exit 1, from
+    C) rather than raise, so this is checked before connecting: DISPLAY must be set and the X
+    server must accept a connection.
+    """
+    if sys.platform in ("darwin", "win32"):
+        return None
+    display = os.environ.get("DISPLAY")
+    if not display:
+        return "no display (DISPLAY is not set)"
+    library = ctypes.util.find_library("X11")
+    try:
+        x11 = ctypes.CDLL(library or "libX11.so.6")
+    except OSError:
+        return "libX11 is not installed"
+    x11.XOpenDisplay.restype = ctypes.c_void_p
+    x11.XOpenDisplay.argtypes = [ctypes.c_char_p]
+    handle = x11.XOpenDisplay(display.encode())
+    if not handle:
+        return f"cannot open the display '{display}'"
+    x11.XCloseDisplay.argtypes = [ctypes.c_void_p]
+    x11.XCloseDisplay(handle)
+    return None
+
+
 class SimWorld:
     """A pybullet episode in DIRECT mode (GUI on request) with a fixed physics step.
 
     Args:
         physics_hz: physics steps per second of simulated time.
         seed: fixes every random choice of the world and its models.
-        gui: open the pybullet GUI instead of DIRECT (needs a display).
+        gui: open the pybullet GUI instead of DIRECT (needs a display: see ``gui_unavailable``).
     """
 
     def __init__(self, physics_hz: float = 240.0, seed: int = 0, gui: bool = False) -> None:
@@ -53,6 +86,10 @@ class SimWorld:
         self.dt = 1.0 / self.physics_hz
         self.seed = int(seed)
         self.rng = np.random.default_rng(self.seed)
+        if gui:
+            reason = gui_unavailable()
+            if reason:  # pybullet would end the process from C: refuse first, in one line
+                raise HarvestBTError(f"cannot open the pybullet GUI: {reason}")
         self.client = p.connect(p.GUI if gui else p.DIRECT)
         self.collision_client = p.connect(p.DIRECT)
         for cid in (self.client, self.collision_client):

@@ -15,7 +15,13 @@ For each crop whose robot profile and standard scenario exist (``sim_strawberry`
 
 ``rtf`` and ``bare_rtf`` are simulated seconds per wall-clock second (the tick loop only, not the
 world's construction); ``overhead = bare_rtf / rtf - 1`` is the extra wall time per simulated
-second that the models, drivers and runtime cost over bare stepping, as a fraction (0.25 = 25 %).
+second of the episode over bare stepping, as a fraction (0.25 = 25 %).
+
+A third figure splits that overhead: ``bare_moving_rtf`` steps the same world with the arm's
+position targets moved along the same swing (one ``setJointMotorControlArray`` per step, nothing
+else), so ``model_overhead = bare_moving_rtf / rtf - 1`` is what the Python models, drivers and
+runtime cost over the physics of a moving arm; the rest of ``overhead`` is the physics itself
+(a moving arm costs the solver more than one at rest).
 Rounds alternate episode and bare in one process (so both see the same machine load) and medians
 are reported. Everything runs in one process on one core (pybullet steps on the calling thread).
 """
@@ -37,6 +43,7 @@ from harvest_bt.errors import ConfigError
 from harvest_bt.loader import load_mission
 from harvest_bt.robot import Profile, Robot, load_profile, packaged
 from harvest_bt.runtime import DEFAULT_TICK_HZ, Runtime
+from harvest_bt.sim import ur5
 from harvest_bt.trace import TraceWriter
 
 # crop -> (robot profile, scenario); a crop is measured once both exist.
@@ -134,16 +141,35 @@ def _episode(profile: Profile, scenario: str, tree: Path, ticks: int) -> tuple[f
         robot.close()
 
 
-def _bare(profile: Profile, scenario: str, seconds: float) -> float:
-    """Real-time factor of stepping the same world (same seed, same bodies) with stepSimulation only."""
+def _bare(profile: Profile, scenario: str, seconds: float, swing: Swing | None = None,
+          period: float = 2.0) -> float:
+    """Real-time factor of stepping the same world (same seed, same bodies) with stepSimulation only.
+
+    With ``swing``, the arm's position targets also follow the swing (a cosine between home and the
+    goal, ``period`` seconds there and back), set with one call before each step: the physics of the
+    moving arm, without any model, driver logic or runtime.
+    """
     robot = Robot(profile, scenario, SEED)
     try:
         world = robot.backend.scene.world
         steps = int(round(seconds * world.physics_hz))
         client = world.client
+        targets = None
+        if swing is not None:
+            arm = robot.drivers["arm"]
+            phase = 0.5 - 0.5 * np.cos(2.0 * np.pi * np.arange(steps) * world.dt / period)
+            home, goal = np.array(swing.home), np.array(swing.goal)
+            targets = (home + (goal - home) * phase[:, None]).tolist()
+            joints, forces = list(arm.model.joints), ur5.MAX_TORQUE.tolist()
         start = time.perf_counter()
-        for _ in range(steps):
-            p.stepSimulation(physicsClientId=client)
+        if targets is None:
+            for _ in range(steps):
+                p.stepSimulation(physicsClientId=client)
+        else:
+            for q in targets:
+                p.setJointMotorControlArray(arm.body, joints, p.POSITION_CONTROL, targetPositions=q, forces=forces,
+                                            physicsClientId=client)
+                p.stepSimulation(physicsClientId=client)
         return steps * world.dt / (time.perf_counter() - start)
     finally:
         robot.close()
@@ -160,13 +186,16 @@ def measure(crop: str, profile_path: Path, scenario: str, ticks: int, rounds: in
     with tempfile.TemporaryDirectory() as tmp:
         tree = Path(tmp) / "bench_sim.yaml"
         tree.write_text(swing_tree(swing), encoding="utf-8")
-        episode, bare, info = [], [], {}
+        episode, bare, moving, info = [], [], [], {}
         for _ in range(rounds):
             rtf, info = _episode(profile, scenario, tree, ticks)
             episode.append(rtf)
             bare.append(_bare(profile, scenario, info["sim_s"]))
-    rtf, bare_rtf = statistics.median(episode), statistics.median(bare)
+            period = 2.0 * info["sim_s"] / max(info["motions"], 1)
+            moving.append(_bare(profile, scenario, info["sim_s"], swing, period))
+    rtf, bare_rtf, moving_rtf = (statistics.median(x) for x in (episode, bare, moving))
     return {"rtf": round(rtf, 2), "bare_rtf": round(bare_rtf, 2), "overhead": round(bare_rtf / rtf - 1.0, 3),
+            "bare_moving_rtf": round(moving_rtf, 2), "model_overhead": round(moving_rtf / rtf - 1.0, 3),
             "sim_s": info["sim_s"], "arm_motions": info["motions"], "near": swing.near,
             "profile": profile.name, "scenario": scenario}
 
