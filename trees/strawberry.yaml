@@ -61,7 +61,7 @@ subtrees:
             - twist_detach: {technique: B, axis: pitch, angle_deg: $detach_angle_deg, retract_m: $detach_retract_m}
           policy: one
           name: detach
-        - deposit: {crop: strawberry}
+        - deposit: {crop: strawberry, target: "{target}"}
 
   give_up_fruit:                         # let go, back off, remember the fruit and why, go on
     root:

@@ -12,7 +12,9 @@ from harvest_bt.behaviours.common.poses import facing
 from harvest_bt.behaviours.detect.colour import PRESETS, ColourDetector
 from harvest_bt.behaviours.motion.planned_move import PlannedMove
 from harvest_bt.behaviours.plan.planning import PlanningParams
+from harvest_bt.leaf import Port
 from harvest_bt.registry import register_leaf
+from harvest_bt.robots.interfaces.gripper import ThreeFingerGripper
 
 
 @dataclass(frozen=True)
@@ -25,6 +27,8 @@ class DepositParams(PlanningParams):
     """Time for the fruit to fall and come to rest before looking."""
     camera: Literal["hand", "far"] = "hand"
     """The camera that looks into the crate (the hand camera looks down from the drop pose)."""
+    release_margin_m: float = 0.012
+    """A stepper gripper opens to the fruit's diameter plus this to let go (not fully: that is slow)."""
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -36,8 +40,9 @@ class DepositParams(PlanningParams):
 
 @register_leaf("deposit")
 class Deposit(PlannedMove):
-    """Plans and moves over the crate (tool pointing down), opens the gripper, waits for the fruit
-    to settle and looks into the crate with the camera: the fruit counts as deposited only if a
+    """Plans and moves over the crate (tool pointing down), opens the gripper (a stepper gripper
+    just wider than the fruit), waits until it is open and the fruit has settled, and looks into the
+    crate with the camera: the fruit counts as deposited only if a
     ripe fruit of the crop is seen inside the crate's footprint, below its rim.
 
     The crate's place comes from the ``workcell`` capability (a surveyed fixture, not perception).
@@ -52,6 +57,7 @@ class Deposit(PlannedMove):
     """
 
     Params = DepositParams
+    ports = (Port("target", "in", dict, "the fruit held (its radius sets how far to open)", required=False),)
 
     @classmethod
     def capabilities(cls, params: DepositParams) -> tuple[str, ...]:
@@ -82,12 +88,23 @@ class Deposit(PlannedMove):
             status = self.tick_move()
             if status is not Status.SUCCESS:
                 return status
-            self.gripper.open_fully()
-            self._phase, self._opened = "settle", self.now
+            self._let_go()
+            self._phase = "open"
+            return Status.RUNNING
+        if self._phase == "open":
+            if not self.gripper.is_moving():
+                self._phase, self._opened = "settle", self.now
             return Status.RUNNING
         if self.now - self._opened < self.params.settle_s - 1e-9:
             return Status.RUNNING
         return self._confirm()
+
+    def _let_go(self) -> None:
+        radius = (self.read("target") or {}).get("radius")
+        if isinstance(self.gripper, ThreeFingerGripper) and radius:
+            self.gripper.move_to_steps(self.gripper.steps_for_width(2 * radius + self.params.release_margin_m))
+        else:
+            self.gripper.open_fully()
 
     def _confirm(self) -> Status:
         seen = [d for d in self.detector.detect(self.camera.capture())
