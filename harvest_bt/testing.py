@@ -14,6 +14,7 @@ environment variable ``HARVEST_BT_REGEN_GOLDEN=1`` is set (then review the diff)
 from __future__ import annotations
 
 import fnmatch
+import gzip
 import json
 import os
 import tempfile
@@ -153,19 +154,25 @@ def _stable(records: list[dict[str, Any]]) -> str:
 
 
 def assert_golden(trace: Trace, golden: str | Path) -> None:
-    """Compare with a committed golden trace; ``HARVEST_BT_REGEN_GOLDEN=1`` rewrites it instead."""
+    """Compare with a committed golden trace; ``HARVEST_BT_REGEN_GOLDEN=1`` rewrites it instead.
+
+    A ``.gz`` golden file is stored gzip-compressed (with a fixed timestamp, so regenerating an
+    unchanged trace gives the same bytes): a mission's trace is large and very repetitive.
+    """
     golden = Path(golden)
     text = _stable(trace.records)
     if os.environ.get(REGEN_ENV) == "1":
         golden.parent.mkdir(parents=True, exist_ok=True)
-        golden.write_text(text, encoding="utf-8")
+        data = text.encode("utf-8")
+        golden.write_bytes(gzip.compress(data, mtime=0) if golden.suffix == ".gz" else data)
         return
     if not golden.is_file():
         raise AssertionError(f"no golden trace {golden}: run with {REGEN_ENV}=1 to create it, then review it")
-    expected = golden.read_text(encoding="utf-8")
+    data = golden.read_bytes()
+    expected = (gzip.decompress(data) if golden.suffix == ".gz" else data).decode("utf-8")
     if text != expected:
         for number, (got, want) in enumerate(zip(text.splitlines(), expected.splitlines()), start=1):
             if got != want:
-                raise AssertionError(f"{golden}:{number}: trace differs\n  expected {want}\n  got      {got}")
+                raise AssertionError(f"{golden}:{number}: trace differs\n  expected {want[:500]}\n  got      {got[:500]}")
         raise AssertionError(f"{golden}: trace has {len(text.splitlines())} lines, expected "
                              f"{len(expected.splitlines())}")

@@ -94,6 +94,16 @@ def test_golden_trace_compare_and_regenerate(tmp_path, monkeypatch, write_tree):
     with pytest.raises(AssertionError, match=r"t.jsonl:1: trace differs"):
         assert_golden(run_tree(tree, sets={"n": 2}), golden)
     assert Trace.read(golden).status == "SUCCESS"
+    packed = tmp_path / "golden" / "t.jsonl.gz"
+    monkeypatch.setenv("HARVEST_BT_REGEN_GOLDEN", "1")
+    assert_golden(run_tree(tree), packed)
+    first = packed.read_bytes()
+    assert_golden(run_tree(tree), packed)
+    assert packed.read_bytes() == first  # regenerating the same trace gives the same bytes
+    monkeypatch.delenv("HARVEST_BT_REGEN_GOLDEN")
+    assert_golden(run_tree(tree), packed)
+    with pytest.raises(AssertionError, match="t.jsonl.gz:1: trace differs"):
+        assert_golden(run_tree(tree, sets={"n": 2}), packed)
 
 
 def test_readme_example():
