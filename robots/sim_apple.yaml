@@ -20,7 +20,9 @@ tactile:
   noise_counts: 4
 far_camera:
   driver: sim.far_camera
+  depth_noise_m: 0.002            # a structured-light RGB-D camera at half a metre
 hand_camera:
   driver: sim.hand_camera
+  depth_noise_m: 0.002
 workcell:
   driver: sim.workcell

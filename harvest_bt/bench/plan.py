@@ -1,12 +1,15 @@
 """Approach planning: the ``plan_approach`` leaf on seeded queries per crop world, against bare OMPL.
 
 Each query is a fresh seeded scene of the crop's standard scenario with the arm at home and one
-ripe fruit (its true centre) as the target. The leaf is ticked, without the simulation advancing,
+ripe fruit (its true centre and size) as the target. The leaf is ticked, without the simulation advancing,
 until it finishes; its time is the wall time of those ticks: IK, the approach-line checks, the
 collision-copy sync, the time-sliced planning, simplification and bookkeeping. The same query
 (the leaf's start, goals and bounds, the same planner, seed and settings) is then solved by the bare
 OMPL + pybullet loop (``behaviours/plan/bare.py``) in the same process: ``overhead`` is the ratio
 of the medians.
+
+The collision copy of the world is built once per episode, by its first use (about 40 ms): it is
+built before the timing starts.
 
 A target is *reachable* when its pre-grasp pose has an IK solution from which the straight final
 approach is free; the success rate counts reachable targets only (unreachable ones are reported).
@@ -33,13 +36,14 @@ UNREACHABLE = {FailureReason.IK_UNREACHABLE.value, FailureReason.GOAL_IN_COLLISI
                FailureReason.GOAL_OUT_OF_BOUNDS.value}
 
 
-def _query(robot, target: np.ndarray, seed: int) -> dict:
+def _query(robot, target: np.ndarray, radius: float, standoff_m: float, seed: int) -> dict:
     py_trees.blackboard.Blackboard.clear()
     ctx = RunContext(clock=SimClock(0.04), robot=robot, seed=seed)
-    leaf = PlanApproach("plan_approach", params=PlanApproachParams(),
+    leaf = PlanApproach("plan_approach", params=PlanApproachParams(standoff_m=standoff_m),
                         bindings={"target": Binding(key="target"), "trajectory": Binding(key="path")})
-    py_trees.blackboard.Blackboard.set("/target", {"position": target.tolist(), "radius": 0.015})
+    py_trees.blackboard.Blackboard.set("/target", {"position": target.tolist(), "radius": radius})
     leaf.setup(ctx=ctx)
+    robot.drivers["arm"].collision_world()  # built once per episode, on its first use: not a plan's cost
     start = time.perf_counter()
     ticks = 0
     while leaf.status in (Status.INVALID, Status.RUNNING):
@@ -58,6 +62,12 @@ def _query(robot, target: np.ndarray, seed: int) -> dict:
             "length": result.path_length, "bare_solved": bare.solved}
 
 
+def _radius(world, body: int) -> float:
+    """The fruit's radius: half the largest extent of its collision shape's bounding box."""
+    lower, upper = p.getAABB(body, physicsClientId=world.client)
+    return float(max(np.subtract(upper, lower))) / 2
+
+
 def run(quick: bool = False) -> dict:
     scenes = 3 if quick else 50
     crops = {}
@@ -69,7 +79,7 @@ def run(quick: bool = False) -> dict:
                 world = robot.backend.scene.world
                 for fruit in (f for f in world.fruits if f.ripe):
                     centre = np.array(p.getBasePositionAndOrientation(fruit.body, physicsClientId=world.client)[0])
-                    rows.append(_query(robot, centre, seed))
+                    rows.append(_query(robot, centre, _radius(world, fruit.body), world_spec.standoff_m, seed))
             finally:
                 robot.close()
         crops[world_spec.crop] = _summary(rows)

@@ -10,10 +10,11 @@ from dataclasses import dataclass
 
 from harvest_bt.robot import Robot, load_profile, packaged
 
+# crop, robot profile, standard scenario, pre-grasp stand-off (clear of the fruit with the gripper open)
 CROP_WORLDS = (
-    ("strawberry", "sim_strawberry", "strawberry_standard"),
-    ("apple", "sim_apple", "apple_standard"),
-    ("sweet_pepper", "sim_pepper", "sweet_pepper_standard"),
+    ("strawberry", "sim_strawberry", "strawberry_standard", 0.08),
+    ("apple", "sim_apple", "apple_standard", 0.13),
+    ("sweet_pepper", "sim_pepper", "sweet_pepper_standard", 0.13),
 )
 
 
@@ -22,6 +23,7 @@ class CropWorld:
     crop: str
     profile: str
     scenario: str
+    standoff_m: float
 
     def robot(self, seed: int) -> Robot:
         """A fresh robot in this world's standard scenario."""
@@ -29,5 +31,5 @@ class CropWorld:
 
 
 def available() -> list[CropWorld]:
-    return [CropWorld(crop, profile, scenario) for crop, profile, scenario in CROP_WORLDS
-            if packaged("harvest_bt.robots", profile) and packaged("harvest_bt.sim.scenarios", scenario)]
+    return [CropWorld(*world) for world in CROP_WORLDS
+            if packaged("harvest_bt.robots", world[1]) and packaged("harvest_bt.sim.scenarios", world[2])]
