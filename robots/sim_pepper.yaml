@@ -24,7 +24,9 @@ cutter:
   driver: sim.swing_cutter
 far_camera:
   driver: sim.far_camera
+  depth_noise_m: 0.002            # a structured-light RGB-D camera at half a metre
 hand_camera:
   driver: sim.hand_camera
+  depth_noise_m: 0.002
 workcell:
   driver: sim.workcell

@@ -42,6 +42,22 @@ PRESETS: dict[str, ColourSettings] = {
         unripe=((22, 40, 140, 50, 130, 255),),
         radius_m=(0.008, 0.03),
     ),
+    # Apples: ripe red (same hues as a ripe strawberry); unripe yellow-green, brighter than the
+    # darker, more saturated green of leaves; 72-85 mm across.
+    "apple": ColourSettings(
+        ripe=((0, 120, 60, 8, 255, 255), (170, 120, 60, 179, 255, 255)),
+        unripe=((28, 90, 130, 50, 255, 255),),
+        radius_m=(0.025, 0.055),
+        min_area_px=30,
+    ),
+    # Sweet peppers: ripe red; unripe a saturated green (S above 190) where the plant's leaves,
+    # stems and peduncles are duller greens (S at most about 160); 70-90 mm bell peppers.
+    "sweet_pepper": ColourSettings(
+        ripe=((0, 120, 60, 8, 255, 255), (170, 120, 60, 179, 255, 255)),
+        unripe=((38, 190, 90, 68, 255, 255),),
+        radius_m=(0.025, 0.065),
+        min_area_px=30,
+    ),
 }
 
 

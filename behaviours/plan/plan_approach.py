@@ -90,7 +90,8 @@ class PlanApproach(PlanningLeaf):
         target_bodies = tuple(checker.bodies_near(position, radius + self.params.target_margin_m))
         self._line_failure = FailureReason.GOAL_IN_COLLISION.value
         self._line_detail = "every pre-grasp configuration collides"
-        free = [q for q in goals if checker.is_valid(q) and self._line_free(q, grasp, checker, target_bodies)]
+        grasps = self.arm.ik(grasp)
+        free = [q for q in goals if checker.is_valid(q) and self._line_free(q, grasps, checker, target_bodies)]
         if not free:
             self._failure = self._line_failure
             self.emit("plan", purpose="approach", reason=self._failure, detail=self._line_detail)
@@ -102,21 +103,22 @@ class PlanApproach(PlanningLeaf):
             return np.array([0.0, 0.0, 1.0])
         return horizontal_from(self.arm.base[:3, 3], position)
 
-    def _line_free(self, q_pre: np.ndarray, grasp: np.ndarray, checker: Any, target_bodies: tuple) -> bool:
+    def _line_free(self, q_pre: np.ndarray, grasps: list[np.ndarray], checker: Any, target_bodies: tuple) -> bool:
         """Can the tool go straight from this pre-grasp configuration to the grasp pose?
 
-        One IK of the grasp pose, seeded at the pre-grasp configuration, and the joint-space line
-        between the two checked at ``segment_steps`` points: over a few centimetres it stays within
-        millimetres of the tool's straight line, which the arm then follows exactly.
+        The grasp configuration is the IK solution of the grasp pose nearest this one (the same arm
+        branch), and the joint-space line between the two is checked at ``segment_steps`` points:
+        over a few centimetres it stays within millimetres of the tool's straight line, which the
+        arm then follows exactly.
         """
-        solutions = self.arm.ik(grasp, seed=q_pre)
-        if not solutions or np.max(np.abs(solutions[0] - q_pre)) > 1.0:  # no solution, or the arm flips
+        near = min(grasps, key=lambda q: float(np.max(np.abs(q - q_pre))), default=None)
+        if near is None or np.max(np.abs(near - q_pre)) > 1.0:  # no solution, or the arm would flip
             self._line_failure = FailureReason.IK_UNREACHABLE.value
             self._line_detail = "the straight approach leaves the workspace"
             return False
         steps = self.params.segment_steps
         for k in range(1, steps + 1):
-            if not checker.is_valid(q_pre + (solutions[0] - q_pre) * k / steps, target_bodies):
+            if not checker.is_valid(q_pre + (near - q_pre) * k / steps, target_bodies):
                 self._line_failure = FailureReason.GOAL_IN_COLLISION.value
                 self._line_detail = "the straight approach to the fruit collides"
                 return False

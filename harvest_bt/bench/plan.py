@@ -3,10 +3,10 @@
 Each query is a fresh seeded scene of the crop's standard scenario with the arm at home and one
 ripe fruit (its true centre and size) as the target. The leaf is ticked, without the simulation advancing,
 until it finishes; its time is the wall time of those ticks: IK, the approach-line checks, the
-collision-copy sync, the time-sliced planning, simplification and bookkeeping. The same query
-(the leaf's start, goals and bounds, the same planner, seed and settings) is then solved by the bare
-OMPL + pybullet loop (``behaviours/plan/bare.py``) in the same process: ``overhead`` is the ratio
-of the medians.
+collision-copy sync, the time-sliced planning, simplification and bookkeeping. The same query is
+then solved by a bare loop in the same process: one IK call for the pre-grasp pose (its goals) and
+the bare OMPL + pybullet solve (``behaviours/plan/bare.py``) of the leaf's start, goals and bounds
+with the same planner, seed and settings; ``overhead`` is the ratio of the medians.
 
 The collision copy of the world is built once per episode, by its first use (about 40 ms): it is
 built before the timing starts.
@@ -25,6 +25,7 @@ import harvest_bt.sim  # noqa: F401  (imports pybullet without its banner)
 import pybullet as p
 from py_trees.common import Status
 
+from harvest_bt.behaviours.common.poses import backed_off, facing, horizontal_from
 from harvest_bt.behaviours.plan.bare import bare_plan
 from harvest_bt.behaviours.plan.joint_planner import FailureReason
 from harvest_bt.behaviours.plan.plan_approach import PlanApproach, PlanApproachParams
@@ -56,10 +57,18 @@ def _query(robot, target: np.ndarray, radius: float, standoff_m: float, seed: in
         return {"ok": False, "reason": leaf.feedback_message}
     result = leaf.job.result()
     query = leaf.job.query
-    checker = robot.drivers["arm"].collision_world()
+    arm = robot.drivers["arm"]
+    checker = arm.collision_world()
+    ik_start = time.perf_counter()
+    arm.ik(_pre_grasp(arm, target, leaf.params.standoff_m))  # a bare loop needs its goals too
+    ik_s = time.perf_counter() - ik_start
     bare = bare_plan(query.start, query.goals, (query.lower, query.upper), checker.is_valid, leaf.job.settings)
-    return {"ok": True, "leaf_ms": leaf_s * 1e3, "bare_ms": bare.total_time_s * 1e3, "ticks": ticks,
+    return {"ok": True, "leaf_ms": leaf_s * 1e3, "bare_ms": (ik_s + bare.total_time_s) * 1e3, "ticks": ticks,
             "length": result.path_length, "bare_solved": bare.solved}
+
+
+def _pre_grasp(arm, target: np.ndarray, standoff_m: float) -> np.ndarray:
+    return backed_off(facing(target, horizontal_from(arm.base[:3, 3], target)), standoff_m)
 
 
 def _radius(world, body: int) -> float:
