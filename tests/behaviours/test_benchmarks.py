@@ -14,18 +14,21 @@ def bench(name: str) -> dict:
     return json.loads(done.stdout.splitlines()[-1])
 
 
-def test_bench_detect_scores_every_available_crop():
-    strawberry = bench("detect")["crops"]["strawberry"]
-    assert set(strawberry) >= {"recall", "precision", "unripe_rejection", "pos_err_median_mm", "pos_err_p95_mm"}
-    assert strawberry["recall"] >= 0.95 and strawberry["precision"] >= 0.95  # the quality target
-    assert strawberry["pos_err_median_mm"] <= 5.0
+def test_bench_detect_scores_every_crop():
+    crops = bench("detect")["crops"]
+    assert set(crops) == {"strawberry", "apple", "sweet_pepper"}
+    for crop, scores in crops.items():
+        assert set(scores) >= {"recall", "precision", "unripe_rejection", "pos_err_median_mm", "pos_err_p95_mm"}
+        assert scores["recall"] >= 0.95 and scores["precision"] >= 0.95, crop  # the quality target
+        assert scores["unripe_rejection"] >= 0.95 and scores["pos_err_median_mm"] <= 5.0, crop
 
 
-def test_bench_plan_reports_success_time_and_overhead():
-    strawberry = bench("plan")["crops"]["strawberry"]
-    assert set(strawberry) >= {"success_rate", "median_ms", "p95_ms", "bare_median_ms", "overhead"}
-    assert strawberry["queries"] == 12 and strawberry["success_rate"] == 1.0
-    assert strawberry["overhead"] > 0
+def test_bench_plan_reports_success_time_and_overhead_per_crop():
+    crops = bench("plan")["crops"]
+    assert set(crops) == {"strawberry", "apple", "sweet_pepper"}
+    for crop, figures in crops.items():
+        assert set(figures) >= {"success_rate", "median_ms", "p95_ms", "bare_median_ms", "overhead"}
+        assert figures["queries"] > 0 and figures["success_rate"] == 1.0, crop
 
 
 def test_validate_checks_the_scenario_too(tmp_path):

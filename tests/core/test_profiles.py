@@ -61,3 +61,13 @@ def test_the_packaged_profile_and_tree_validate():
     assert prepared.profile.name == "sim_strawberry" and prepared.scenario == "strawberry_standard"
     assert {"arm", "gripper", "tactile", "far_camera", "hand_camera", "workcell"} <= set(prepared.profile.drivers)
     assert prepared.tick_hz == 25.0
+
+
+def test_a_driver_whose_package_is_missing_names_the_package():
+    from harvest_bt.drivers import DriverEntry
+    from harvest_bt.errors import DependencyMissing, Location
+
+    entry = DriverEntry("real.ur5", "arm", "rtde_control_not_installed:URArm")
+    with pytest.raises(DependencyMissing, match="driver 'real.ur5' needs the package 'rtde-control-not-installed': "
+                                                "pip install rtde-control-not-installed"):
+        entry.load(Location("robot.yaml", 4, 6))

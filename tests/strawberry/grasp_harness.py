@@ -47,14 +47,17 @@ def pre_grasp_joints(arm: Any, centre: np.ndarray, standoff: float) -> np.ndarra
 
 
 def robot_at_fruit(seed: int = 1, disturbances: dict[str, Any] | None = None, fruit_index: int = 0,
-                   lateral_mm: float = 0.0, depth_mm: float = 0.0) -> tuple[Robot, Any]:
+                   lateral_mm: float = 0.0, depth_mm: float = 0.0,
+                   model: dict[str, Any] | None = None) -> tuple[Robot, Any]:
     """The standard scene with the tool moved onto ripe fruit ``fruit_index`` (ground truth).
 
     ``disturbances`` override the scenario's (``approach_offset_mm: [8, 12]`` ...); ``depth_mm``
-    and ``lateral_mm`` misplace the tool itself (+ deeper / along the tool's y) for exact cases.
+    and ``lateral_mm`` misplace the tool itself (+ deeper / along the tool's y) for exact cases;
+    ``model`` overrides the plant model's parameters (``{"pedicel_segments": 1}``).
     """
     overrides = {f"disturbances.{k}": str(v) for k, v in {"approach_offset_mm": [0, 0], "lateral_offset_mm": [0, 0],
                                                           **(disturbances or {})}.items()}
+    overrides.update({f"model.{k}": str(v) for k, v in (model or {}).items()})
     robot = Robot(load_profile(PROFILE), "strawberry_standard", seed, overrides)
     arm = robot.drivers["arm"]
     fruit = [f for f in robot.backend.scene.crop.fruits if f.truth.ripe][fruit_index]

@@ -10,7 +10,7 @@ TREE = """
 tree: algorithm_1
 robot: sim_strawberry
 scenario: strawberry_standard
-params: {attempts: 3}
+params: {attempts: 4}   # the mission's grasp_attempts
 root:
   sequence:
     - detect: {crop: strawberry, targets: "{targets}"}
@@ -30,7 +30,7 @@ root:
                 name: grasp
               - force_failure:                 # REPOSITIONGRIPPER with F_ref = 0, then grasp again
                   sequence:
-                    - release: {target: "{target}"}
+                    - release: {target: "{target}", reposition: "{reposition}"}
                     - reposition: {reposition: "{reposition}"}
                 name: reposition_gripper
       attempts: $attempts
@@ -44,8 +44,10 @@ root:
 
 
 def test_algorithm_1_recovers_an_offset_grasp_and_detaches_the_fruit():
+    # seed 1 needs 3 repositions since the stem has two segments (10.9, 6.2, 3.1 mm: the fruit rests
+    # on fingers 2 and 3 after the release and follows part of each move; see docs/strawberry.md)
     trace = run_tree(TREE, seed=1, sets={"scenario.disturbances.approach_offset_mm": [8, 12],
-                                         "scenario.disturbances.lateral_offset_mm": [0, 0]}, ticks=1500)
+                                         "scenario.disturbances.lateral_offset_mm": [0, 0]}, ticks=2500)
     assert trace.status == "SUCCESS", trace.result
     fired = [e["fired"] for e in trace.events("criteria")]
     assert fired[0] == "offset" and fired[-1] is None
