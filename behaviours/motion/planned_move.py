@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 from py_trees.common import Status
 
+from harvest_bt.behaviours.motion.arm_motion import DONE, MOVING, motion_outcome
 from harvest_bt.behaviours.plan.joint_planner import JobState
 from harvest_bt.behaviours.plan.planning import PlanningLeaf, PlanningParams
 from harvest_bt.robots.interfaces.arm import MotionState
@@ -35,12 +36,12 @@ class PlannedMove(PlanningLeaf):
                 return self.failed(f"{self._purpose}: {self.plan_failure_reason()}")
             self._motion = self.arm.follow_trajectory(self.job.result().path)
             return Status.RUNNING
-        status = self.arm.status()
-        if status.state is MotionState.SUCCEEDED:
+        outcome = motion_outcome(self.arm, self._motion)
+        if outcome == DONE:
             return Status.SUCCESS
-        if status.state is MotionState.MOVING:
+        if outcome == MOVING:
             return Status.RUNNING
-        return self.failed(f"{self._purpose}: the arm could not follow: {status.reason or 'stopped'}")
+        return self.failed(f"{self._purpose}: the arm could not follow: {outcome}")
 
     def terminate(self, new_status: Status) -> None:
         super().terminate(new_status)
