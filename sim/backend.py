@@ -76,7 +76,9 @@ class PybulletBackend:
         return self.scene.world.drain_events()
 
     def metrics(self) -> dict[str, Any]:
-        """Fruit outcomes from the ground truth: how many were ripe, detached, damaged, deposited, lost."""
+        """Fruit outcomes from the ground truth: how many were ripe, detached, damaged, deposited, lost,
+        ``harvested`` (ripe, deposited and undamaged) and ``cycle_time_s`` (simulated time of the run
+        so far per harvested fruit; absent when nothing was harvested)."""
         counts: Counter = Counter()
         for fruit in self.scene.world.fruits:
             counts["fruits"] += 1
@@ -85,7 +87,11 @@ class PybulletBackend:
             counts["damaged"] += fruit.damaged
             counts["deposited"] += fruit.deposited
             counts["lost"] += fruit.lost
-        return dict(counts)
+            counts["harvested"] += fruit.ripe and fruit.deposited and not fruit.damaged
+        out: dict[str, Any] = dict(counts)
+        if counts["harvested"]:
+            out["cycle_time_s"] = round(self.scene.world.time / counts["harvested"], 3)
+        return out
 
     def close(self) -> None:
         if self.scene is not None:

@@ -35,7 +35,7 @@ subtrees:
                     name: grasp
                   - force_failure:
                       sequence:
-                        - release: {target: "{target}"}
+                        - release: {target: "{target}", reposition: "{reposition}"}
                         - reposition: {reposition: "{reposition}"}
                     name: reposition_gripper
           attempts: $attempts

@@ -9,10 +9,18 @@ driver's travel acceleration). The opening target is a pre-close width, ``2 (r +
 the target's estimated radius r, so the regrasp starts near contact; fully open without a target.
 The grip is released once the motor is there and F_eq (eq. 4) is below ``contact_n``. The leaf
 only ever opens: a target wider than the present position is never a closing move.
+
+With the ``reposition`` port bound, the opening also covers the move the tool is about to make in
+its x-y plane: each pad opens by the move's lateral length more, so no pad reaches the fruit while
+the tool moves. Without it, an uneven move of 6 mm towards finger 1 (up) brought fingers 2 and 3
+under a hanging fruit 4 mm away: they lifted it, its peduncle folded and the fruit swung 8 mm along
+the approach axis, then rested on the two pads, which dragged it along on every later offset move
+(the tool moved 10 mm forward, the fruit 6 mm with it), so eq. 1 fired again and again (sim, seed 0).
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -43,6 +51,8 @@ class Release(Leaf):
     Ports:
         target (in, optional): the fruit being grasped, a dict with ``radius`` (m) from the detector;
             without it the gripper opens fully.
+        reposition (in, optional): the tool move that follows (tool frame, m); its x-y length widens
+            the opening.
 
     Events: ``release`` {to_steps, F_eq} when the grip is open.
 
@@ -54,7 +64,8 @@ class Release(Leaf):
     """
 
     Params = ReleaseParams
-    ports = (Port("target", "in", dict, "the fruit: a dict with 'radius' (m)", required=False),)
+    ports = (Port("target", "in", dict, "the fruit: a dict with 'radius' (m)", required=False),
+             Port("reposition", "in", list, "the move that follows [x, y, z], tool frame, m", required=False))
     requires = ("gripper", "tactile")
 
     def bind(self, ctx: Any) -> None:
@@ -95,4 +106,8 @@ class Release(Leaf):
         radius = target.get("radius") if isinstance(target, dict) else None
         if radius is None:
             return 0
-        return self.gripper.steps_for_width(2.0 * (float(radius) + self.params.clearance_m))
+        move = self.read("reposition", None)
+        lateral = 0.0
+        if isinstance(move, (list, tuple)) and len(move) == 3:
+            lateral = math.hypot(float(move[0]), float(move[1]))
+        return self.gripper.steps_for_width(2.0 * (float(radius) + self.params.clearance_m + lateral))

@@ -10,4 +10,6 @@ BENCHMARKS = {
     "detect": "harvest_bt.bench.detect",
     "plan": "harvest_bt.bench.plan",
     "sim": "harvest_bt.bench.sim",
+    "fuzzy": "harvest_bt.bench.fuzzy",
+    "criteria": "harvest_bt.bench.criteria",
 }

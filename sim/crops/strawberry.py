@@ -7,10 +7,13 @@ displace the target). ALGORITHMS.md section 1 and issue 3 give the scenario fiel
 Model of one fruit (SI units; the scenario gives millimetres and grams):
 
 * the fruit is a sphere (diameter 25-35 mm, 15-25 g), red when ripe and white-green when not;
-* the peduncle (pedicel) is a light rigid rod of length ``pedicel_length_m`` between two ball joints
-  (pybullet P2P constraints): the *anchor* at the hanging point H (the end of the truss that comes
-  over the gutter edge) and the *calyx joint* at point a on the fruit. The fruit hangs from H as a
-  double pendulum: that is the plant's compliance;
+* the peduncle (pedicel) of length ``pedicel_length_m`` is a light rigid rod (``pedicel_segments``
+  1; or a chain of that many rods) with ball joints (pybullet P2P constraints): the *anchor* at the
+  hanging point H (the end of the truss that comes over the gutter edge) and the *calyx joint* at
+  point a on the fruit. The fruit hangs from H as a double pendulum: that is the plant's compliance.
+  A stretched rigid rod cannot shorten, so fingers lifting the fruit by 1.5-3 mm swing it 4-6 mm
+  sideways (along the fingers, where eq. 1 sees it); two segments let the stem bow (4.6 mm instead
+  of 6.2 mm for 3 mm of lift) but are not calibrated yet;
 * ``peduncle_tilt_deg``: the calyx joint sits that far off the fruit's axis, so at rest the fruit's
   axis is tilted from the peduncle by that angle (the stem meets the fruit at an angle);
 * detachment: the calyx joint's load ``|F|`` (``getConstraintState``) is read every physics step
@@ -31,7 +34,8 @@ Model of one fruit (SI units; the scenario gives millimetres and grams):
   its gripper's F_eq (a per-finger mean) with it. So while awake the fruit's contact normal forces
   are summed per touching (body, link), the grip force is the mean of those totals (for two jaws the
   jaw force, for the three fingers within 3 % of F_eq), and the fruit is damaged (``cause: grip``)
-  once it exceeds ``damage_force_n`` = 10 N;
+  once it exceeds ``damage_force_n`` = 10 N (``cause: grip`` while a watched effector touches it,
+  ``cause: impact`` otherwise: a fruit of 25 g dropped 0.2 m onto the crate's floor peaks at 11 N);
 * ``approach_offset_mm`` / ``lateral_offset_mm``: the plant yields as the gripper arrives. When a
   watched effector's grasp centre first comes within ``offset_trigger_m`` of the fruit, the hanging
   point H moves (over ``offset_ramp_s``) by ``approach_offset`` along the effector's approach axis
@@ -148,6 +152,11 @@ class ModelParams:
     offset_ramp_s: float = 0.3
     sweep_steps: int = 24
     pedicel_mass_kg: float = 0.002
+    pedicel_segments: int = 1
+    """Rigid segments of the peduncle, ball-jointed (1: one rod, the calibrated model). 2 lets the stem
+    fold in its middle when the fruit is lifted, as a soft stem bows, instead of a rod that can only
+    shorten by swinging the fruit sideways; not the default yet: the detachment and damage calibration
+    (Table I technique A, the Fig. 10 rise) has not been redone for it (docs/strawberry.md)."""
     damping: float = 0.6
     """Linear and angular damping of fruit and pedicel (air and plant)."""
     fruit_friction: float = 1.0
@@ -167,6 +176,10 @@ class Fruit:
     hang_point: np.ndarray
     offset_local: np.ndarray
     """(approach, lateral) offset in metres and the lateral direction angle, as drawn."""
+    calyx_local: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    """The calyx point a in the fruit's frame."""
+    anchor_point: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    """Where the hanging point H is now (moves while the plant yields)."""
     awake: bool = False
     offset_start: float | None = None
     offset_done: bool = False
@@ -282,16 +295,23 @@ class StrawberryPlant:
         target = fruit.hang_point + ramp * fruit.offset_delta
         p.changeConstraint(fruit.anchor, jointChildPivot=target.tolist(), maxForce=1e4,
                            physicsClientId=self.world.client)
+        fruit.anchor_point = target
         fruit.offset_done = ramp >= 1.0
 
     def bend_angle(self, fruit: Fruit, fruit_orn: tuple | None = None) -> float:
-        """phi: angle between the peduncle's axis at the calyx and the fruit's axis (rad)."""
+        """phi: angle between the peduncle's line (calyx point a to hanging point H) and the fruit's axis (rad).
+
+        The line, not the segment at the calyx: a jointed stem folds under load, and the bend that
+        peels the calyx is the fruit's turn against the stem as a whole (for one rod the two agree)."""
         cid = self.world.client
         if fruit_orn is None:
             fruit_orn = p.getBasePositionAndOrientation(fruit.truth.body, physicsClientId=cid)[1]
-        ped_orn = p.getBasePositionAndOrientation(fruit.pedicel, physicsClientId=cid)[1]
-        stem = np.array(p.getMatrixFromQuaternion(ped_orn))[[2, 5, 8]]
-        axis = np.array(p.getMatrixFromQuaternion(fruit_orn))[[2, 5, 8]]
+        pos = np.array(p.getBasePositionAndOrientation(fruit.truth.body, physicsClientId=cid)[0])
+        rot = np.array(p.getMatrixFromQuaternion(fruit_orn)).reshape(3, 3)
+        calyx = pos + rot @ fruit.calyx_local
+        chord = fruit.anchor_point - calyx          # the stem's line from a to H (one rod: its axis)
+        stem = chord / max(float(np.linalg.norm(chord)), 1e-9)
+        axis = rot[:, 2]
         return float(math.acos(max(-1.0, min(1.0, float(stem @ axis)))))
 
     def _check_detach(self, fruit: Fruit, fruit_orn: tuple) -> None:
@@ -323,7 +343,12 @@ class StrawberryPlant:
             return
         force = self.grip_force(fruit)
         if force > self.params.damage_force_n:
-            self._damage(fruit, force, "grip")
+            self._damage(fruit, force, "grip" if self._touched_by_effector(fruit) else "impact")
+
+    def _touched_by_effector(self, fruit: Fruit) -> bool:
+        """Does a watched effector (the gripper) touch the fruit now? Else a force is a landing or a knock."""
+        watched = {w.body for w in self.watched}
+        return any(cp[2] in watched for cp in p.getContactPoints(bodyA=fruit.truth.body, physicsClientId=self.world.client))
 
     def _damage(self, fruit: Fruit, force: float, cause: str) -> None:
         if fruit.truth.damaged:
@@ -411,19 +436,37 @@ def _add_fruit(world: SimWorld, plant: StrawberryPlant, fruit_id: int, x: float,
     vis = p.createVisualShape(p.GEOM_SPHERE, radius=radius, rgbaColor=rgba, physicsClientId=cid)
     body = p.createMultiBody(mass, col, vis, centre.tolist(), orn, physicsClientId=cid)
     stem_r = stem_d / 2000.0
-    ped_vis = p.createVisualShape(p.GEOM_CYLINDER, radius=stem_r, length=length, rgbaColor=STEM_RGBA, physicsClientId=cid)
-    ped_col = p.createCollisionShape(p.GEOM_CYLINDER, radius=stem_r, height=length, physicsClientId=cid)
-    pedicel = p.createMultiBody(prm.pedicel_mass_kg, ped_col, ped_vis, (hang - [0, 0, length / 2]).tolist(),
-                                physicsClientId=cid)
-    p.setCollisionFilterGroupMask(pedicel, -1, 0, 0, physicsClientId=cid)      # a soft stem: it pushes nothing
-    for b, friction in ((body, prm.fruit_friction), (pedicel, 0.5)):
-        p.changeDynamics(b, -1, linearDamping=prm.damping, angularDamping=prm.damping, lateralFriction=friction,
+    segments = max(1, int(prm.pedicel_segments))
+    seg_len = length / segments
+    ped_vis = p.createVisualShape(p.GEOM_CYLINDER, radius=stem_r, length=seg_len, rgbaColor=STEM_RGBA, physicsClientId=cid)
+    ped_col = p.createCollisionShape(p.GEOM_CYLINDER, radius=stem_r, height=seg_len, physicsClientId=cid)
+    # only the segment at the calyx has a collision shape (the planner's copy sees it, and excludes it with
+    # its fruit on the final approach); the others get the same rod's inertia without one
+    seg_mass = prm.pedicel_mass_kg / segments
+    rod_inertia = [seg_mass * (3 * stem_r ** 2 + seg_len ** 2) / 12.0] * 2 + [seg_mass * stem_r ** 2 / 2.0]
+    links = []
+    for k in range(segments):             # from the hanging point down to the calyx
+        centre_k = hang - [0.0, 0.0, (k + 0.5) * seg_len]
+        last = k == segments - 1
+        seg = p.createMultiBody(seg_mass, ped_col if last else -1, ped_vis, centre_k.tolist(), physicsClientId=cid)
+        if not last:
+            p.changeDynamics(seg, -1, localInertiaDiagonal=rod_inertia, physicsClientId=cid)
+        p.setCollisionFilterGroupMask(seg, -1, 0, 0, physicsClientId=cid)      # a soft stem: it pushes nothing
+        p.changeDynamics(seg, -1, linearDamping=prm.damping, angularDamping=prm.damping, lateralFriction=0.5,
                          physicsClientId=cid)
-    anchor = p.createConstraint(pedicel, -1, -1, -1, p.JOINT_POINT2POINT, [0, 0, 0], [0, 0, length / 2],
+        links.append(seg)
+    p.changeDynamics(body, -1, linearDamping=prm.damping, angularDamping=prm.damping, lateralFriction=prm.fruit_friction,
+                     physicsClientId=cid)
+    pedicel = links[-1]
+    anchor = p.createConstraint(links[0], -1, -1, -1, p.JOINT_POINT2POINT, [0, 0, 0], [0, 0, seg_len / 2],
                                 hang.tolist(), physicsClientId=cid)
-    calyx = p.createConstraint(pedicel, -1, body, -1, p.JOINT_POINT2POINT, [0, 0, 0], [0, 0, -length / 2],
+    joints = [anchor]
+    for upper, lower in zip(links, links[1:]):
+        joints.append(p.createConstraint(upper, -1, lower, -1, p.JOINT_POINT2POINT, [0, 0, 0], [0, 0, -seg_len / 2],
+                                         [0, 0, seg_len / 2], physicsClientId=cid))
+    calyx = p.createConstraint(pedicel, -1, body, -1, p.JOINT_POINT2POINT, [0, 0, 0], [0, 0, -seg_len / 2],
                                calyx_local.tolist(), physicsClientId=cid)
-    for c in (anchor, calyx):
+    for c in (*joints, calyx):
         p.changeConstraint(c, maxForce=1e4, physicsClientId=cid)
     truth = FruitTruth(fruit_id=fruit_id, body=body, crop="strawberry", ripe=ripe, extra={
         "rest_position": centre, "diameter_mm": 2000.0 * radius, "mass_g": 1000.0 * mass,
@@ -432,7 +475,8 @@ def _add_fruit(world: SimWorld, plant: StrawberryPlant, fruit_id: int, x: float,
         "tension_strength_n": tension_strength(stem_d)})
     world.fruits.append(truth)
     plant.fruits.append(Fruit(truth=truth, radius=radius, mass=mass, stem_diameter_mm=stem_d, pedicel=pedicel,
-                              anchor=anchor, calyx=calyx, hang_point=hang,
+                              anchor=anchor, calyx=calyx, hang_point=hang, calyx_local=calyx_local,
+                              anchor_point=hang.copy(),
                               offset_local=np.array([approach, lateral, lateral_angle])))
 
 

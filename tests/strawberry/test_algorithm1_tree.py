@@ -44,8 +44,6 @@ root:
 
 
 def test_algorithm_1_recovers_an_offset_grasp_and_detaches_the_fruit():
-    # seed 1 needs 3 repositions since the stem has two segments (10.9, 6.2, 3.1 mm: the fruit rests
-    # on fingers 2 and 3 after the release and follows part of each move; see docs/strawberry.md)
     trace = run_tree(TREE, seed=1, sets={"scenario.disturbances.approach_offset_mm": [8, 12],
                                          "scenario.disturbances.lateral_offset_mm": [0, 0]}, ticks=2500)
     assert trace.status == "SUCCESS", trace.result
