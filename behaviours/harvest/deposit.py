@@ -10,6 +10,7 @@ from py_trees.common import Status
 
 from harvest_bt.behaviours.common.poses import facing
 from harvest_bt.behaviours.detect.colour import PRESETS, ColourDetector
+from harvest_bt.behaviours.motion.arm_motion import DONE, MOVING, motion_outcome
 from harvest_bt.behaviours.motion.planned_move import PlannedMove
 from harvest_bt.behaviours.plan.planning import PlanningParams
 from harvest_bt.leaf import Port
@@ -21,12 +22,15 @@ from harvest_bt.robots.interfaces.gripper import ThreeFingerGripper
 class DepositParams(PlanningParams):
     crop: Literal["strawberry", "apple", "sweet_pepper"] = "strawberry"
     """Whose colour the confirmation looks for in the crate."""
-    drop_height_m: float = 0.12
-    """Height of the tool centre point above the crate's rim when letting go."""
+    drop_height_m: float = 0.0
+    """Height of the tool centre point above the crate's rim when letting go: low, since a 25 g
+    strawberry falling 0.2 m onto the crate's floor lands with over 10 N."""
+    look_height_m: float = 0.15
+    """How far the tool rises after letting go, so the camera sees the whole crate."""
     settle_s: float = 0.8
-    """Time for the fruit to fall and come to rest before looking."""
+    """Time for the fruit to fall and come to rest before looking (counted from letting go)."""
     camera: Literal["hand", "far"] = "hand"
-    """The camera that looks into the crate (the hand camera looks down from the drop pose)."""
+    """The camera that looks into the crate (the hand camera looks down from above it)."""
     release_margin_m: float = 0.012
     """A stepper gripper opens to the fruit's diameter plus this to let go (not fully: that is slow)."""
 
@@ -34,15 +38,15 @@ class DepositParams(PlanningParams):
         super().__post_init__()
         if self.crop not in PRESETS:
             raise ValueError(f"no colour thresholds for '{self.crop}' yet (have: {', '.join(PRESETS)})")
-        if self.drop_height_m <= 0 or self.settle_s <= 0:
-            raise ValueError("drop_height_m and settle_s must be positive")
+        if self.drop_height_m < 0 or self.look_height_m < 0 or self.settle_s <= 0:
+            raise ValueError("drop_height_m and look_height_m must not be negative, settle_s must be positive")
 
 
 @register_leaf("deposit")
 class Deposit(PlannedMove):
-    """Plans and moves over the crate (tool pointing down), opens the gripper (a stepper gripper
-    just wider than the fruit), waits until it is open and the fruit has settled, and looks into the
-    crate with the camera: the fruit counts as deposited only if a
+    """Plans and moves over the crate (tool pointing down, low over the rim), opens the gripper (a
+    stepper gripper just wider than the fruit), rises once it is open, and when the fruit has had
+    time to settle looks into the crate with the camera: the fruit counts as deposited only if a
     ripe fruit of the crop is seen inside the crate's footprint, below its rim.
 
     The crate's place comes from the ``workcell`` capability (a surveyed fixture, not perception).
@@ -93,8 +97,16 @@ class Deposit(PlannedMove):
             return Status.RUNNING
         if self._phase == "open":
             if not self.gripper.is_moving():
-                self._phase, self._opened = "settle", self.now
+                self._phase, self._opened = "rise", self.now
+                self._rise = self.arm.move_linear((0.0, 0.0, 1.0), self.params.look_height_m, 0.1) \
+                    if self.params.look_height_m > 0 else None
             return Status.RUNNING
+        if self._rise is not None:
+            outcome = motion_outcome(self.arm, self._rise)
+            if outcome == MOVING:
+                return Status.RUNNING
+            if outcome != DONE:
+                return self.failed(f"could not rise over the crate to look: {outcome}")
         if self.now - self._opened < self.params.settle_s - 1e-9:
             return Status.RUNNING
         return self._confirm()

@@ -5,9 +5,9 @@ Planning runs across ticks: each tick a leaf spends at most ``checks_per_tick`` 
 the number of ticks a plan takes is the same on every machine: the same seed gives the same trace.
 The time limit is measured on the runtime's clock, like every other duration in a tree.
 
-The planning space is a window of +-``window_rad`` around the arm's present joints, inside its
-limits: the UR5's +-2 pi joints make the full space so large that paths wander through whole
-turns of a joint.
+The planning space is a window of +-``window_rad`` around the arm's present joints, widened to
+hold the goals, inside the joint limits: the UR5's +-2 pi joints make the full space so large that
+paths wander through whole turns of a joint.
 """
 
 from __future__ import annotations
@@ -19,7 +19,8 @@ from typing import Any
 import numpy as np
 from py_trees.common import Status
 
-from harvest_bt.behaviours.plan.joint_planner import FailureReason, JobState, PlannerSettings, PlanningJob, planner_class
+from harvest_bt.behaviours.plan.joint_planner import (FailureReason, JobState, PlannerSettings, PlanningJob,
+                                                      planner_class, within_bounds, wrap_into_bounds)
 from harvest_bt.leaf import Leaf
 
 
@@ -48,9 +49,16 @@ class PlanningParams:
             raise ValueError("time_limit_s, resolution_rad, checks_per_tick and window_rad must be positive")
 
 
-def planning_bounds(arm: Any, start: np.ndarray, window: float) -> tuple[list[float], list[float]]:
+def planning_bounds(arm: Any, start: np.ndarray, window: float,
+                    goals: list[np.ndarray] = ()) -> tuple[list[float], list[float]]:
+    """+-``window`` around ``start`` inside the joint limits, widened to hold any goal that no whole
+    turn of its joints brings into the window (home after a long path, say)."""
     lower = np.maximum(arm.lower_limits, start - window)
     upper = np.minimum(arm.upper_limits, start + window)
+    for goal in goals:
+        wrapped = np.array(wrap_into_bounds(goal, lower, upper, near=start))
+        if not within_bounds(wrapped, lower, upper):
+            lower, upper = np.minimum(lower, goal), np.maximum(upper, goal)
     return lower.tolist(), upper.tolist()
 
 
@@ -74,7 +82,7 @@ class PlanningLeaf(Leaf):
         self._plan_started = self.now
         self._timed_out = False
         self.job = PlanningJob(start.tolist(), [g.tolist() for g in goals],
-                               planning_bounds(self.arm, start, params.window_rad),
+                               planning_bounds(self.arm, start, params.window_rad, goals),
                                lambda q: checker.is_valid(q, ignore), settings)
 
     def poll_plan(self) -> JobState:
