@@ -11,6 +11,11 @@ move and the motor stops as soon as any finger's total force SF^k reaches ``cont
 never closes past first contact at travel speed. (Not F_eq: a fruit hanging off-centre between
 fingers 2 and 3 loads only them, and F_eq's weights 0.707 / 2.41 let them push it 10 mm along the
 fingers before F_eq reached the threshold, in the sim.)
+
+Contact counts only once the pads are within ``reach_m`` of the target's surface: a load while they
+are further out is not the fruit. In the sim the gripper's start-up settling reads tens of newtons
+for 0.2 s, and the mission's first pre-close (started at t = 0 beside the arm's move) stopped at
+step 4 of 5,500 on it, leaving the whole stroke to the slow grasp-time pre-close.
 """
 
 from __future__ import annotations
@@ -32,10 +37,13 @@ class PreshapeParams:
     """Gap left between each pad and a centred fruit of the target's radius (m)."""
     contact_n: float = 0.3
     """Total force on any one finger at which the pre-close stops early: it touches the fruit (N)."""
+    reach_m: float = 0.01
+    """Contact counts only once the pads are within this of the target's surface (radially, m): a
+    load while they are further out cannot be the fruit the pre-close is aimed at (0: always)."""
 
     def __post_init__(self) -> None:
-        if self.gap_m < 0 or self.contact_n <= 0:
-            raise ValueError("gap_m must not be negative and contact_n must be positive")
+        if self.gap_m < 0 or self.contact_n <= 0 or self.reach_m < 0:
+            raise ValueError("gap_m and reach_m must not be negative and contact_n must be positive")
 
 
 @register_leaf("preshape")
@@ -70,15 +78,19 @@ class Preshape(Leaf):
         radius = target.get("radius") if isinstance(target, dict) else None
         self.goal = None if radius is None or radius <= 0 else \
             self.gripper.steps_for_width(2.0 * (float(radius) + self.params.gap_m))
+        self.armed_at = None
         if self.goal is not None:
             self.gripper.move_to_steps(self.goal)
+            if self.params.reach_m > 0:
+                self.armed_at = self.gripper.steps_for_width(2.0 * (float(radius) + self.params.reach_m))
 
     def update(self) -> Status:
         if self.goal is None:
             self.feedback_message = "the target has no radius to pre-close to"
             return Status.FAILURE
         frame = self.frames.fresh()
-        contact = frame is not None and float(finger_totals(frame.data).max()) >= self.params.contact_n
+        armed = self.armed_at is None or self.gripper.position_steps() >= self.armed_at
+        contact = armed and frame is not None and float(finger_totals(frame.data).max()) >= self.params.contact_n
         if contact:
             self.gripper.stop()
         if contact or not self.gripper.is_moving():

@@ -6,7 +6,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from grasp_harness import fruit_position, robot_at_fruit, run_on, tcp_in_tool
+from grasp_harness import PROFILE, fruit_position, robot_at_fruit, run_on, tcp_in_tool
+
+from harvest_bt.robot import Robot, load_profile
 
 from harvest_bt.sim.crops.strawberry import tension_strength
 
@@ -167,3 +169,23 @@ def test_leaves_fail_clearly_on_bad_inputs():
         assert too_far.result["reason"] == "sequence/reposition failed: reposition of 50.0 mm exceeds 30 mm"
     finally:
         robot.close()
+
+
+def test_preshape_counts_contact_only_near_the_target_so_the_start_up_transient_does_not_stop_it():
+    """A fresh robot's gripper settles for 0.2 s with tens of newtons on the PPS: a pre-close started at
+    t = 0 (the mission's, beside the arm's first move) stopped at step 4 on it; with ``reach_m`` it runs on."""
+    tree = """
+sequence:
+  - set: {key: target, value: {radius: 0.013}}
+  - preshape: {target: "{target}", gap_m: 0.004, reach_m: %s}
+"""
+    stops = {}
+    for reach in (0.01, 0.0):
+        robot = Robot(load_profile(PROFILE), "strawberry_standard", 3, {})
+        try:
+            (event,) = run_on(robot, tree % reach, 200).events("preshape")
+            stops[reach] = event
+        finally:
+            robot.close()
+    assert not stops[0.01]["contact"] and stops[0.01]["stopped_at"] == stops[0.01]["to_steps"]
+    assert stops[0.0]["contact"] and stops[0.0]["stopped_at"] < 200          # the old behaviour
