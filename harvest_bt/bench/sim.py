@@ -2,7 +2,7 @@
 
 For each crop whose robot profile and standard scenario exist (``sim_strawberry`` +
 ``strawberry_standard``, ``sim_apple`` + ``apple_standard``, ``sim_pepper`` +
-``sweet_pepper_standard``), two copies of the same world are built from the same seed:
+``sweet_pepper_standard``), copies of the same world are built from the same seed:
 
 * **episode**: the robot built from its profile (every driver and every step hook active: the
   arm's trajectory follower and collision check, the gripper, the tactile model and the crop's
@@ -10,20 +10,32 @@ For each crop whose robot profile and standard scenario exist (``sim_strawberry`
   untraced. The tree moves the arm back and forth, with ``move_to``, between home and a pre-grasp
   pose 6-12 cm in front of a fruit (the first whose straight joint path from home is collision
   free), so the crop's per-fruit checks run for the fruit the gripper comes near;
-* **bare**: the same bodies and constraints stepped with ``stepSimulation`` only: no step hooks,
-  no drivers' commands, no runtime.
+* **bare** (the baseline): the same bodies and constraints stepped with ``stepSimulation``, the
+  arm's position targets moved along the same swing (a cosine between home and the goal, with the
+  episode's period: simulated time over half its number of motions), set with one
+  ``setJointMotorControlArray`` before each step; no step hooks, no drivers' logic, no runtime;
+* **bare at rest**: the same world stepped with ``stepSimulation`` only, the arm holding home.
 
 ``rtf`` and ``bare_rtf`` are simulated seconds per wall-clock second (the tick loop only, not the
 world's construction); ``overhead = bare_rtf / rtf - 1`` is the extra wall time per simulated
 second of the episode over bare stepping, as a fraction (0.25 = 25 %).
 
-A third figure splits that overhead: ``bare_moving_rtf`` steps the same world with the arm's
-position targets moved along the same swing (one ``setJointMotorControlArray`` per step, nothing
-else), so ``model_overhead = bare_moving_rtf / rtf - 1`` is what the Python models, drivers and
-runtime cost over the physics of a moving arm; the rest of ``overhead`` is the physics itself
-(a moving arm costs the solver more than one at rest).
-Rounds alternate episode and bare in one process (so both see the same machine load) and medians
-are reported. Everything runs in one process on one core (pybullet steps on the calling thread).
+Why the moving baseline: the issue asks for the episode "with the arm moving, against bare pybullet
+stepping of the same world". A moving arm costs the solver more than one at rest (about 125 against
+100 us per step in the strawberry world), and that is physics the episode must pay whatever its
+models cost; comparing with the world at rest would charge the models for it. Driving the joints
+along the same swing and doing nothing else is the bare stepping of the same world with the arm
+moving, so ``overhead`` is what the Python models, drivers and runtime add. The swing is the
+same, its time profile is not exactly (cosine against the episode's trapezoidal paths with
+feed-forward velocities and settling): the two physics costs are comparable, not identical.
+
+Also reported: ``bare_rest_rtf`` and ``rest_overhead = bare_rest_rtf / rtf - 1``, the figure against
+the world at rest (``overhead``'s definition before), and, for readers of earlier results, the same
+baseline under its earlier names: ``bare_moving_rtf`` (= ``bare_rtf``) and ``model_overhead``
+(= ``overhead``).
+Rounds alternate episode and the baselines in one process (so all see the same machine load) and
+medians are reported. Everything runs in one process on one core (pybullet steps on the calling
+thread).
 """
 
 from __future__ import annotations
@@ -176,7 +188,8 @@ def _bare(profile: Profile, scenario: str, seconds: float, swing: Swing | None =
 
 
 def measure(crop: str, profile_path: Path, scenario: str, ticks: int, rounds: int) -> dict[str, Any]:
-    """rtf, bare_rtf and overhead of one crop, medians of ``rounds`` alternating rounds."""
+    """rtf, bare_rtf (the arm moving) and overhead of one crop, and the figures against the world at rest;
+    medians of ``rounds`` alternating rounds."""
     profile = load_profile(profile_path)
     robot = Robot(profile, scenario, SEED)
     try:
@@ -193,9 +206,11 @@ def measure(crop: str, profile_path: Path, scenario: str, ticks: int, rounds: in
             bare.append(_bare(profile, scenario, info["sim_s"]))
             period = 2.0 * info["sim_s"] / max(info["motions"], 1)
             moving.append(_bare(profile, scenario, info["sim_s"], swing, period))
-    rtf, bare_rtf, moving_rtf = (statistics.median(x) for x in (episode, bare, moving))
-    return {"rtf": round(rtf, 2), "bare_rtf": round(bare_rtf, 2), "overhead": round(bare_rtf / rtf - 1.0, 3),
-            "bare_moving_rtf": round(moving_rtf, 2), "model_overhead": round(moving_rtf / rtf - 1.0, 3),
+    rtf, rest_rtf, moving_rtf = (statistics.median(x) for x in (episode, bare, moving))
+    overhead = round(moving_rtf / rtf - 1.0, 3)
+    return {"rtf": round(rtf, 2), "bare_rtf": round(moving_rtf, 2), "overhead": overhead,
+            "bare_rest_rtf": round(rest_rtf, 2), "rest_overhead": round(rest_rtf / rtf - 1.0, 3),
+            "bare_moving_rtf": round(moving_rtf, 2), "model_overhead": overhead,
             "sim_s": info["sim_s"], "arm_motions": info["motions"], "near": swing.near,
             "profile": profile.name, "scenario": scenario}
 

@@ -267,7 +267,7 @@ class AppleBranch:
         self.branch_body = -1
         self.crate: props.Crate | None = None
         self.floor_body = -1
-        self._rest: np.ndarray | None = None
+        self._rest: list[tuple[float, float, float]] | None = None
         self._leaf_bodies: set[int] = set()
         world.add_step_hook(self._on_step)
 
@@ -288,33 +288,61 @@ class AppleBranch:
         return self.fruits[fruit_id]
 
     # ---- per step -----------------------------------------------------------------------------
-    def _effector_frames(self) -> list[tuple[Watched, np.ndarray, np.ndarray]]:
-        out = []
+    def _effector_poses(self) -> list[tuple[tuple, tuple]]:
+        """(position, rotation matrix as pybullet's row-major 9-tuple) of each watched link frame now."""
+        poses, cid = [], self.world.client
         for w in self.watched:
-            pos, rot = _frame(self.world, w.body, w.link)
-            out.append((w, pos + rot @ w.tcp_local, rot))
+            if w.link < 0:
+                pos, orn = p.getBasePositionAndOrientation(w.body, physicsClientId=cid)
+            else:
+                st = p.getLinkState(w.body, w.link, physicsClientId=cid)
+                pos, orn = st[4], st[5]
+            poses.append((pos, p.getMatrixFromQuaternion(orn)))
+        return poses
+
+    def _effector_frames(self, poses: list | None = None) -> list[tuple[Watched, np.ndarray, np.ndarray]]:
+        out = []
+        for w, (pos, matrix) in zip(self.watched, self._effector_poses() if poses is None else poses):
+            rot = np.array(matrix).reshape(3, 3)
+            out.append((w, np.array(pos) + rot @ w.tcp_local, rot))
         return out
 
     def _on_step(self, world: SimWorld) -> None:
-        frames = self._effector_frames()
-        near = self._near_effector(frames)
+        poses = self._effector_poses()
+        near = self._near_effector(poses)
         sweep = world.steps % self.params.sweep_steps == 0
+        frames = None                   # built only when a fruit is awake
         for fruit, is_near in zip(self.fruits, near):
             truth = fruit.truth
             if truth.lost or truth.deposited:
                 continue
             if not fruit.awake:
-                fruit.awake = bool(is_near) or (sweep and self._loaded(fruit))
+                fruit.awake = is_near or (sweep and self._loaded(fruit))
                 if not fruit.awake:
                     continue
+            if frames is None:
+                frames = self._effector_frames(poses)
             self._update(fruit, frames)
 
-    def _near_effector(self, frames: list) -> np.ndarray:
+    def _near_effector(self, poses: list) -> list[bool]:
+        """Per fruit: is a watched grasp centre within the wake radius of its rest position?
+
+        Plain Python floats (a few fruits: cheaper than numpy's per-call overhead); the same sums as
+        the arrays' up to the last bit of rounding, which can only matter on the wake sphere itself.
+        """
         if self._rest is None or len(self._rest) != len(self.fruits):
-            self._rest = np.array([f.truth.extra["rest_position"] for f in self.fruits]).reshape(-1, 3)
-        near = np.zeros(len(self.fruits), dtype=bool)
-        for _, tcp, _ in frames:
-            near |= np.einsum("ij,ij->i", self._rest - tcp, self._rest - tcp) < self.params.wake_radius_m ** 2
+            self._rest = [tuple(float(v) for v in f.truth.extra["rest_position"]) for f in self.fruits]
+        near = [False] * len(self.fruits)
+        r2 = self.params.wake_radius_m ** 2
+        for w, (pos, m) in zip(self.watched, poses):
+            lx, ly, lz = w.tcp_local.tolist()
+            tx = pos[0] + (m[0] * lx + m[1] * ly + m[2] * lz)
+            ty = pos[1] + (m[3] * lx + m[4] * ly + m[5] * lz)
+            tz = pos[2] + (m[6] * lx + m[7] * ly + m[8] * lz)
+            for i, (rx, ry, rz) in enumerate(self._rest):
+                dx, dy, dz = rx - tx, ry - ty, rz - tz
+                if dx * dx + dy * dy + dz * dz < r2:
+                    near[i] = True
         return near
 
     def _junction_load(self, fruit: Fruit) -> float:

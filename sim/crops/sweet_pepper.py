@@ -301,7 +301,7 @@ class SweetPepperPlant:
         self.crate: props.Crate | None = None
         self.chute: RecoveryChute | None = None
         self._offsets = fibre_offsets(params.fibres)
-        self._picking: np.ndarray | None = None
+        self._picking: list[tuple[float, float, float]] | None = None
         world.add_step_hook(self._on_step)
 
     # ---- wiring -------------------------------------------------------------------------------
@@ -380,7 +380,8 @@ class SweetPepperPlant:
             self._damage(fruit, 0.0, "blade")
 
     # ---- per step -----------------------------------------------------------------------------
-    def _effector_tcps(self) -> list[np.ndarray]:
+    def _effector_tcps(self) -> list[tuple[float, float, float]]:
+        """Each watched grasp centre now, in plain floats (the per-step near test needs nothing more)."""
         tcps, cid = [], self.world.client
         for w in self.watched:
             if w.link < 0:
@@ -388,17 +389,27 @@ class SweetPepperPlant:
             else:
                 st = p.getLinkState(w.body, w.link, physicsClientId=cid)
                 pos, orn = st[4], st[5]
-            rot = np.array(p.getMatrixFromQuaternion(orn)).reshape(3, 3)
-            tcps.append(np.array(pos) + rot @ w.tcp_local)
+            m = p.getMatrixFromQuaternion(orn)
+            lx, ly, lz = w.tcp_local.tolist()
+            tcps.append((pos[0] + (m[0] * lx + m[1] * ly + m[2] * lz), pos[1] + (m[3] * lx + m[4] * ly + m[5] * lz),
+                         pos[2] + (m[6] * lx + m[7] * ly + m[8] * lz)))
         return tcps
 
-    def _near(self, tcps: list[np.ndarray]) -> np.ndarray:
+    def _near(self, tcps: list) -> list[bool]:
+        """Per fruit: is a watched grasp centre within the wake radius of its picking point?
+
+        Plain Python floats (a few fruits: cheaper than numpy's per-call overhead); the same sums as
+        the arrays' up to the last bit of rounding, which can only matter on the wake sphere itself.
+        """
         if self._picking is None or len(self._picking) != len(self.fruits):
-            self._picking = np.array([f.truth.extra["picking_point"] for f in self.fruits]).reshape(-1, 3)
-        near = np.zeros(len(self.fruits), dtype=bool)
-        for tcp in tcps:
-            d = self._picking - tcp
-            near |= np.einsum("ij,ij->i", d, d) < self.params.wake_radius_m ** 2
+            self._picking = [tuple(float(v) for v in f.truth.extra["picking_point"]) for f in self.fruits]
+        near = [False] * len(self.fruits)
+        r2 = self.params.wake_radius_m ** 2
+        for tx, ty, tz in tcps:
+            for i, (rx, ry, rz) in enumerate(self._picking):
+                dx, dy, dz = rx - tx, ry - ty, rz - tz
+                if dx * dx + dy * dy + dz * dz < r2:
+                    near[i] = True
         return near
 
     def _on_step(self, world: SimWorld) -> None:
@@ -413,7 +424,7 @@ class SweetPepperPlant:
                     self._wake(fruit)
                 else:
                     continue
-            self._update(fruit, bool(is_near))
+            self._update(fruit, is_near)
 
     def _hold_disturbed(self, fruit: PepperFruit) -> bool:
         """Something touches the dormant fruit, or its hold carries other than its weight."""
@@ -444,29 +455,40 @@ class SweetPepperPlant:
         if fruit.attach is None:
             self._check_landing(fruit)
             return
-        self._apply_springs(fruit)
+        node_pos = self._apply_springs(fruit)
         self._check_break(fruit)
         if fruit.attach is None:
             return
-        displacement = self.node_displacement(fruit)
+        displacement = float(np.linalg.norm(np.array(node_pos) - fruit.node_rest))   # node_displacement(fruit)
         self._check_shake(fruit, displacement)
         quiet = not is_near and displacement < 0.001 and self._at_rest(fruit)
         fruit.quiet_steps = fruit.quiet_steps + 1 if quiet else 0
         if fruit.quiet_steps >= 2 * self.params.sweep_steps:
             self._sleep(fruit)
 
-    def _apply_springs(self, fruit: PepperFruit) -> None:
+    def _apply_springs(self, fruit: PepperFruit) -> tuple:
+        """Apply the node's and the peduncle's spring-dampers for the next step; return the node's position.
+
+        Plain floats, evaluated elementwise in the same order as the array expressions
+        ``-k (x - x0) - c v`` (+ the weight on z) and ``-k_b r - c_b omega + preload``, so the forces are
+        the same doubles."""
         prm, cid = self.params, self.world.client
         pos, _ = p.getBasePositionAndOrientation(fruit.node, physicsClientId=cid)
-        vel = np.array(p.getBaseVelocity(fruit.node, physicsClientId=cid)[0])
-        force = -prm.plant_stiffness_n_per_m * (np.array(pos) - fruit.node_rest) - prm.plant_damping * vel
+        vel = p.getBaseVelocity(fruit.node, physicsClientId=cid)[0]
+        k, c = -prm.plant_stiffness_n_per_m, prm.plant_damping
+        force = [k * (x - x0) - c * v for x, x0, v in zip(pos, fruit.node_rest.tolist(), vel)]
         force[2] += self._weight(fruit)
-        p.applyExternalForce(fruit.node, -1, force.tolist(), list(pos), p.WORLD_FRAME, physicsClientId=cid)
+        p.applyExternalForce(fruit.node, -1, force, list(pos), p.WORLD_FRAME, physicsClientId=cid)
         orn = p.getBasePositionAndOrientation(fruit.truth.body, physicsClientId=cid)[1]
-        omega = np.array(p.getBaseVelocity(fruit.truth.body, physicsClientId=cid)[1])
-        torque = (-prm.peduncle_bending_nm_per_rad * _rotation_vector(fruit.rest_orientation, orn)
-                  - prm.peduncle_damping * omega + fruit.preload_torque)
-        p.applyExternalTorque(fruit.truth.body, -1, torque.tolist(), p.WORLD_FRAME, physicsClientId=cid)
+        omega = p.getBaseVelocity(fruit.truth.body, physicsClientId=cid)[1]
+        inverse = p.invertTransform([0, 0, 0], fruit.rest_orientation)[1]       # _rotation_vector(rest, orn)
+        axis, angle = p.getAxisAngleFromQuaternion(p.multiplyTransforms([0, 0, 0], orn, [0, 0, 0], inverse)[1])
+        if angle > math.pi:
+            angle -= 2.0 * math.pi
+        kb, cb = -prm.peduncle_bending_nm_per_rad, prm.peduncle_damping
+        torque = [kb * (a * angle) - cb * w + t0 for a, w, t0 in zip(axis, omega, fruit.preload_torque.tolist())]
+        p.applyExternalTorque(fruit.truth.body, -1, torque, p.WORLD_FRAME, physicsClientId=cid)
+        return pos
 
     def _at_rest(self, fruit: PepperFruit) -> bool:
         lin, ang = p.getBaseVelocity(fruit.truth.body, physicsClientId=self.world.client)
@@ -483,7 +505,9 @@ class SweetPepperPlant:
 
     def _check_break(self, fruit: PepperFruit) -> None:
         load = self.load(fruit)
-        strength = self.strength(fruit)
+        # self.strength(fruit), with the cut fraction counted rather than averaged (the same double)
+        cut_fraction = np.count_nonzero(fruit.cut) / fruit.cut.size
+        strength = break_force(fruit.peduncle_diameter_mm, self.params.tensile_strength_mpa, cut_fraction)
         if load <= strength:
             return
         cause = "cut" if strength < 3.0 * self._weight(fruit) and fruit.cut_fraction > 0.0 else "torn"

@@ -2,9 +2,10 @@
 
 Every motion is turned into a timed joint path (``trajectory.TimedPath``) when it is commanded;
 a world step hook then sets the position-control targets (and feed-forward velocities) after
-every physics step, so the arm moves with simulated time whatever the tick rate. Cartesian lines
-and tool rotations are solved with the analytic IK every 2 mm / 1 deg along the way, nearest the
-previous solution, and timed so that neither the TCP speed nor any joint speed limit is exceeded.
+every physics step where they change (sampled in plain floats, bit for bit as ``TimedPath.sample``),
+so the arm moves with simulated time whatever the tick rate. Cartesian lines and tool rotations
+are solved with the analytic IK every 2 mm / 1 deg along the way, nearest the previous solution,
+and timed so that neither the TCP speed nor any joint speed limit is exceeded.
 
 A motion fails, with a reason naming what happened, when:
 
@@ -22,6 +23,7 @@ motors are, so the position controller cannot overshoot the limit at a sharp cor
 from __future__ import annotations
 
 import math
+from bisect import bisect_right
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -78,6 +80,58 @@ class SimArmParams:
             raise ValueError("tool_offset_m and envelope_length_m must be >= 0, ramp_s and settle_timeout_s > 0")
 
 
+class _Sampler:
+    """``TimedPath.sample`` in plain Python floats, for the per-step hook: no numpy allocations.
+
+    It evaluates the same expressions in the same order on the same doubles (the knots, the waypoint
+    differences and their rates are computed once, elementwise, as numpy would per call), so every
+    sample equals ``TimedPath.sample``'s bit for bit.
+    """
+
+    __slots__ = ("knots", "points", "deltas", "rates", "last", "nominal", "ramp", "accel", "duration",
+                 "peak_t", "end_t", "rest", "fixed")
+
+    def __init__(self, path: TimedPath) -> None:
+        self.knots = path.knots.tolist()
+        self.points = path.waypoints.tolist()
+        self.nominal, self.ramp, self.duration = path.nominal, path.ramp, path.duration
+        self.accel = 1.0 / self.ramp
+        self.peak_t = min(self.ramp, self.duration / 2.0)
+        self.end_t = self.duration - self.peak_t
+        self.last = len(self.knots) - 2
+        self.deltas, self.rates = [], []
+        for k in range(max(self.last + 1, 0)):
+            span = self.knots[k + 1] - self.knots[k]
+            delta = [b - a for a, b in zip(self.points[k], self.points[k + 1])]
+            self.deltas.append(delta)
+            self.rates.append([d / span for d in delta])
+        self.rest = [0.0] * len(self.points[-1])
+        self.fixed = self.last < 0        # a single waypoint: hold it
+
+    def sample(self, t: float) -> tuple[list[float], list[float], float]:
+        """Joint positions, joint velocities and progress at real time t (as ``TimedPath.sample``)."""
+        if self.fixed:
+            return self.points[-1], self.rest, 1.0
+        accel = self.accel
+        if t >= self.duration:
+            s, rate = self.nominal, 0.0
+        elif t <= 0.0:
+            s, rate = 0.0, 0.0
+        elif t < self.peak_t:
+            s, rate = 0.5 * accel * t * t, accel * t
+        elif t > self.end_t:
+            left = self.duration - t
+            s, rate = self.nominal - 0.5 * accel * left * left, accel * left
+        else:
+            s, rate = 0.5 * self.ramp + (t - self.ramp), 1.0
+        knots = self.knots
+        k = min(bisect_right(knots, s) - 1, self.last)
+        frac = (s - knots[k]) / (knots[k + 1] - knots[k])
+        q = [a + frac * d for a, d in zip(self.points[k], self.deltas[k])]
+        qd = [v * rate for v in self.rates[k]]
+        return q, qd, s / self.nominal if self.nominal > 0 else 1.0
+
+
 @dataclass
 class _Motion:
     motion_id: int
@@ -85,6 +139,12 @@ class _Motion:
     start: float
     goal: np.ndarray
     progress: float = 0.0
+    sampler: _Sampler | None = None
+    goal_list: list[float] | None = None
+
+    def __post_init__(self) -> None:
+        self.sampler = _Sampler(self.path)
+        self.goal_list = self.goal.tolist()
 
 
 class SimArm(Arm):
@@ -118,6 +178,8 @@ class SimArm(Arm):
         self._motion: _Motion | None = None
         self._status = MotionStatus(MotionState.IDLE)
         self._next_id = 0
+        self._torques = ur5.MAX_TORQUE.tolist()
+        self._target: tuple[list[float], list[float]] | None = None   # the motors' targets now
         self._command(self._home, np.zeros(6))
         world.add_step_hook(self._on_step)
 
@@ -334,33 +396,41 @@ class SimArm(Arm):
         self._next_id += 1
         return self._next_id
 
-    def _command(self, q: np.ndarray, qd: np.ndarray) -> None:
+    def _command(self, q: np.ndarray | list[float], qd: np.ndarray | list[float]) -> None:
+        """Set the position-control targets (and feed-forward velocities); a repeat of the targets the
+        motors already hold is skipped (pybullet would store the same values again)."""
+        target = (q.tolist() if isinstance(q, np.ndarray) else q, qd.tolist() if isinstance(qd, np.ndarray) else qd)
+        if target == self._target:
+            return
+        self._target = target
         p.setJointMotorControlArray(
-            self.body, self._joints, p.POSITION_CONTROL, targetPositions=q.tolist(),
-            targetVelocities=qd.tolist(), forces=ur5.MAX_TORQUE.tolist(),
-            physicsClientId=self.world.client)
+            self.body, self._joints, p.POSITION_CONTROL, targetPositions=target[0],
+            targetVelocities=target[1], forces=self._torques, physicsClientId=self.world.client)
 
     def _on_step(self, world: SimWorld) -> None:
         motion = self._motion
         if motion is None:
             return
         elapsed = world.time - motion.start
-        q, qd, motion.progress = motion.path.sample(elapsed)
+        sampler = motion.sampler
+        q, qd, motion.progress = sampler.sample(elapsed)
         self._command(q, qd)
         collision = self._arm_contact()
         if collision:
             self._finish(MotionState.FAILED, collision)
             self._command(self.joint_positions(), np.zeros(6))
             return
-        if elapsed >= motion.path.duration:
-            self._check_settled(elapsed - motion.path.duration)
+        if elapsed >= sampler.duration:
+            self._check_settled(elapsed - sampler.duration)
 
     def _check_settled(self, waited: float) -> None:
         motion = self._motion
-        error = np.abs(self.joint_positions() - motion.goal)
-        if error.max() <= self.params.settle_tolerance_rad:
+        states = p.getJointStates(self.body, self._joints, physicsClientId=self.world.client)
+        tolerance = self.params.settle_tolerance_rad
+        if all(abs(st[0] - g) <= tolerance for st, g in zip(states, motion.goal_list)):   # (a NaN never settles)
             self._finish(MotionState.SUCCEEDED, "")
         elif waited >= self.params.settle_timeout_s:
+            error = np.abs(np.array([st[0] for st in states]) - motion.goal)
             j = int(error.argmax())
             self._finish(MotionState.FAILED, f"did not settle: {ur5.JOINT_NAMES[j]} is {error[j]:.3f} rad "
                                              f"from the goal {waited:.2f} s after the path's end")

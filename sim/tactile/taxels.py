@@ -95,6 +95,7 @@ class TaxelModel:
         self.calibration = calibration
         self._s, self._u = cell_grid(gripper.params.pad_length_m)
         self._spheres: dict[int, float | None] = {}
+        self._stuck: dict[int, list[int]] | None = None     # welded bodies, cached while a frame is sampled
         self._seq = 0
         self._pending: deque[TaxelFrame] = deque()
         self._latest: TaxelFrame | None = None
@@ -135,9 +136,23 @@ class TaxelModel:
     def clean_forces(self) -> np.ndarray:
         """Noise-free taxel forces (N), shape (24, 16)."""
         frame = np.zeros(TAXEL_SHAPE)
-        for k in range(FINGERS):
-            frame[:, ARRAY_SIZE * k:ARRAY_SIZE * (k + 1)] = self.finger_forces(k)
+        self._stuck = self._stuck_bodies()         # one pass over the constraints for the four fingers
+        try:
+            for k in range(FINGERS):
+                frame[:, ARRAY_SIZE * k:ARRAY_SIZE * (k + 1)] = self.finger_forces(k)
+        finally:
+            self._stuck = None
         return frame
+
+    def _stuck_bodies(self) -> dict[int, list[int]]:
+        """Per gripper link, the bodies welded to it (a fixed constraint from the link), in constraint order."""
+        cid, body = self.world.client, self.gripper.body
+        stuck: dict[int, list[int]] = {}
+        for i in range(p.getNumConstraints(physicsClientId=cid)):
+            info = p.getConstraintInfo(p.getConstraintUniqueId(i, physicsClientId=cid), physicsClientId=cid)
+            if info[0] == body and info[4] == p.JOINT_FIXED and info[2] != body:
+                stuck.setdefault(info[1], []).append(info[2])
+        return stuck
 
     def skin_contacts(self, finger: int) -> list[tuple]:
         """Contact points of the finger's skin: its pad's, and those of bodies stuck on the pad (a
@@ -145,10 +160,9 @@ class TaxelModel:
         cid, body = self.world.client, self.gripper.body
         link = self.gripper.pad_links[finger]
         points = self.gripper.contact_points(finger)
-        for i in range(p.getNumConstraints(physicsClientId=cid)):
-            info = p.getConstraintInfo(p.getConstraintUniqueId(i, physicsClientId=cid), physicsClientId=cid)
-            if info[0] == body and info[1] == link and info[4] == p.JOINT_FIXED and info[2] != body:
-                points += [cp for cp in p.getContactPoints(bodyA=info[2], physicsClientId=cid) if cp[2] != body]
+        stuck = self._stuck if self._stuck is not None else self._stuck_bodies()
+        for other in stuck.get(link, ()):
+            points += [cp for cp in p.getContactPoints(bodyA=other, physicsClientId=cid) if cp[2] != body]
         return points
 
     def finger_load(self, finger: int) -> tuple[float, np.ndarray | None, float]:
