@@ -2,11 +2,15 @@
 
 Per blob: the pixels of one colour class (ripe or unripe, from HSV ranges per crop) are cleaned by
 morphological opening and closing and split into connected components; tiny blobs are dropped.
-Each blob's pixels are back-projected with the depth image and the intrinsics, and a sphere is
-fitted to those surface points (``fit_sphere``): its centre is the fruit's centre even when only a
-cap of the fruit is visible behind a leaf. When the fit is implausible (a radius outside the crop's
-range, e.g. a nearly flat sliver), the centre is put one estimated radius behind the blob's median
-surface point, along the viewing ray.
+
+* A whole fruit (a round blob): its centre is on the ray through the blob's centroid, one radius
+  (from the blob's size and depth) behind the median depth of its central half: the centroid is
+  sub-pixel and the median averages the depth noise of many pixels.
+* A partly hidden fruit (a blob cut by a leaf or the image border): its pixels are back-projected
+  with the depth image and the intrinsics, and a sphere is fitted to those surface points
+  (``fit_sphere``): its centre is the fruit's centre although only a cap of it is visible. When the
+  fit is implausible (a radius outside the crop's range, e.g. a nearly flat sliver), the centre is
+  put one estimated radius behind the blob's median surface point, along the viewing ray.
 """
 
 from __future__ import annotations
@@ -92,7 +96,7 @@ class ColourDetector(DetectorBackend):
             if area < self.settings.min_area_px:
                 continue
             rows, cols = np.nonzero(labels == index)
-            located = self._locate(frame, rows, cols)
+            located = self._locate(frame, rows, cols, centroids[index])
             if located is None:
                 continue
             centre, radius = located
@@ -100,21 +104,49 @@ class ColourDetector(DetectorBackend):
             out.append(Detection(label, tuple(float(c) for c in centre), radius, (float(u), float(v)), area))
         return out
 
-    def _locate(self, frame: Frame, rows: np.ndarray, cols: np.ndarray) -> tuple[np.ndarray, float] | None:
-        points = camera_points(frame, rows, cols)
+    def _locate(self, frame: Frame, rows: np.ndarray, cols: np.ndarray,
+                centroid: np.ndarray) -> tuple[np.ndarray, float] | None:
         lo, hi = self.settings.radius_m
-        fit = fit_sphere(points)
-        if fit is not None and lo <= fit[1] <= hi:
-            centre_cam, radius = fit
+        if _round(rows, cols):
+            centre_cam, radius = self._from_silhouette(frame, rows, cols, centroid)
         else:
-            centre_cam, radius = self._behind_surface(frame, points, len(rows))
-            if not lo <= radius <= hi:
-                return None
+            points = camera_points(frame, rows, cols)
+            fit = fit_sphere(points)
+            if fit is not None and lo <= fit[1] <= hi:
+                centre_cam, radius = fit
+            else:
+                centre_cam, radius = self._behind_surface(frame, points, len(rows))
+        if not lo <= radius <= hi:
+            return None
         world = frame.pose @ np.append(centre_cam, 1.0)
         return world[:3], radius
+
+    @staticmethod
+    def _from_silhouette(frame: Frame, rows: np.ndarray, cols: np.ndarray,
+                         centroid: np.ndarray) -> tuple[np.ndarray, float]:
+        """A whole fruit: its centre lies on the ray through the blob's centroid (sub-pixel, so a
+        fraction of a millimetre across the view), one radius behind the front surface, whose depth
+        is the median over the blob's central half (depth noise averages out over many pixels)."""
+        k = frame.intrinsics
+        u, v = float(centroid[0]), float(centroid[1])
+        radius_px = float(np.sqrt(len(rows) / np.pi))
+        central = (cols - u) ** 2 + (rows - v) ** 2 <= (0.5 * radius_px) ** 2
+        z_front = float(np.median(frame.depth[rows[central], cols[central]]))
+        ray = np.array([(u - k.cx) / k.fx, (v - k.cy) / k.fy, 1.0])
+        radius = radius_px * z_front / k.fx
+        front = ray * z_front
+        return front + radius * ray / np.linalg.norm(ray), radius
 
     @staticmethod
     def _behind_surface(frame: Frame, points: np.ndarray, area: int) -> tuple[np.ndarray, float]:
         surface = np.median(points, axis=0)
         radius = float(np.sqrt(area / np.pi) * surface[2] / frame.intrinsics.fx)
         return surface + radius * surface / np.linalg.norm(surface), radius
+
+
+def _round(rows: np.ndarray, cols: np.ndarray) -> bool:
+    """Does the blob look like a whole disc (not cut by a leaf or the image border)? Its area is
+    then close to that of the circle through its farthest pixels."""
+    points = np.column_stack((cols, rows)).astype(np.float32)
+    _, enclosing = cv2.minEnclosingCircle(points)
+    return len(rows) >= 0.75 * np.pi * (enclosing + 0.5) ** 2
