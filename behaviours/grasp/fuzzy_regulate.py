@@ -16,6 +16,9 @@ Reading of the formulas:
   on the same measurement would double the step. A tick without a new frame commands nothing;
 * secure: ``|e| <= tolerance * F_ref`` on every frame for ``hold_s`` seconds of the runtime's clock.
 
+Fingers that close for ``contact_timeout_s`` with none of them touching hold nothing (the fruit
+escaped them): FAILURE with that reason, instead of regulating for ever.
+
 Damage limit: the gripper's ``max_force_n`` (Table II, 10 N) less ``margin_n`` caps F_ref, and no
 closing step is ever commanded while F_eq is at or above that cap. The margin (2 N) covers the
 motor's momentum after a command and the PPS reading low at high loads: regulating to a 9 N cap
@@ -32,7 +35,7 @@ from py_trees.common import Status
 
 from harvest_bt.behaviours.grasp.tactile import FrameReader
 from harvest_bt.behaviours.regulate.fuzzy import IN_CENTRES, OUT_CENTRES, FuzzyPController
-from harvest_bt.behaviours.regulate.pps_forces import equivalent_force
+from harvest_bt.behaviours.regulate.pps_forces import equivalent_force, finger_totals
 from harvest_bt.leaf import Leaf, Port
 from harvest_bt.registry import register_leaf
 
@@ -58,8 +61,16 @@ class FuzzyRegulateParams:
     margin_n: float = 2.0
     """F_ref is capped, and closing stops, this far below the gripper's max_force_n (N)."""
 
+    touch_n: float = 0.25
+    """A finger whose total (SF^k) reaches this touches something (five times the PPS noise of a
+    finger's 24 taxels)."""
+    contact_timeout_s: float = 4.0
+    """Closing this long with no finger touching means the fruit is not between the fingers (it
+    escaped them, or was never there): FAILURE rather than regulating for ever."""
+
     def __post_init__(self) -> None:
-        if self.f_ref < 0 or self.tolerance <= 0 or self.hold_s < 0 or self.margin_n < 0:
+        if self.f_ref < 0 or self.tolerance <= 0 or self.hold_s < 0 or self.margin_n < 0 or self.touch_n < 0 \
+                or self.contact_timeout_s <= 0:
             raise ValueError("f_ref, hold_s and margin_n must not be negative and tolerance must be positive")
 
 
@@ -77,6 +88,7 @@ class FuzzyRegulate(Leaf):
 
     Returns:
         RUNNING while regulating (also before the first PPS frame, and while F_ref is 0).
+        FAILURE when the fingers closed for ``contact_timeout_s`` without touching anything.
         SUCCESS once the error stayed within ``tolerance`` of F_ref for ``hold_s`` (secure), when
             ``finish_when_secure``; otherwise it keeps RUNNING and only ``secure`` says so.
         Never FAILURE: a grasp that cannot be regulated is the criteria's or a timeout's business.
@@ -111,6 +123,7 @@ class FuzzyRegulate(Leaf):
         self._active = True
         self._band_since: float | None = None
         self.f_eq = 0.0
+        self._last_touch = self.now
         self.write("secure", False)
 
     def update(self) -> Status:
@@ -119,8 +132,13 @@ class FuzzyRegulate(Leaf):
         d_phi = 0.0
         if frame is not None:
             self.f_eq = equivalent_force(frame.data)
+            if float(finger_totals(frame.data).max()) >= self.params.touch_n:
+                self._last_touch = self.now
             d_phi = self._command(f_ref - self.f_eq)
             self._track_band(f_ref)
+        if f_ref > 0.0 and self.now - self._last_touch >= self.params.contact_timeout_s - 1e-9:
+            return self.failed(f"closed for {self.params.contact_timeout_s:g} s without touching: no fruit "
+                               "between the fingers")
         secure = self._band_since is not None and self.now - self._band_since >= self.params.hold_s - 1e-9
         self.emit("force", F_eq=round(self.f_eq, 4), F_ref=f_ref, d_phi=round(d_phi, 3))
         self.write("f_eq", self.f_eq)
@@ -139,6 +157,7 @@ class FuzzyRegulate(Leaf):
             self.write("secure", False)
 
     # -- small steps ---------------------------------------------------------------------------
+
     def _reference(self) -> float:
         """F_ref from the port (eq. 3's decision) or the parameter, capped below the damage limit."""
         value = self.read("force_ref", None)

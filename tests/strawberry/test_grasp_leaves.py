@@ -189,3 +189,16 @@ sequence:
             robot.close()
     assert not stops[0.01]["contact"] and stops[0.01]["stopped_at"] == stops[0.01]["to_steps"]
     assert stops[0.0]["contact"] and stops[0.0]["stopped_at"] < 200          # the old behaviour
+
+
+def test_regulating_an_empty_gripper_fails_instead_of_running_for_ever():
+    from harvest_bt.testing import run_tree
+
+    # (after the gripper's settling transient of the first 0.2 s, which the PPS reads as contact)
+    trace = run_tree("tree: t\nrobot: sim_strawberry\nscenario: strawberry_standard\nroot:\n"
+                     "  sequence: [wait: {seconds: 0.4}, fuzzy_regulate: {}]\n", ticks=600)
+    assert trace.status == "FAILURE"
+    assert trace.result["reason"] == ("sequence/fuzzy_regulate failed: closed for 4 s without touching: no fruit "
+                                      "between the fingers")
+    assert trace.first_tick("sequence/fuzzy_regulate", "FAILURE") == 10 + 100  # 4 s at 25 Hz after the wait
+    assert all(e["d_phi"] >= 0 for e in trace.events("force"))  # it only ever closed
