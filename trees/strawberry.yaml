@@ -63,12 +63,12 @@ subtrees:
           name: detach
         - deposit: {crop: strawberry, target: "{target}"}
 
-  give_up_fruit:                         # let go, back off, remember the fruit and why, go on
+  give_up_fruit:                         # remember the fruit and why, let go, back off, go on
     root:
       sequence:
+        - skip_target: {target: "{target}", skipped: "{skipped}"}
         - force_success: {release: {}}
         - force_success: {retract: {distance_m: 0.05}}
-        - skip_target: {target: "{target}", skipped: "{skipped}"}
 
 root:
   sequence:
