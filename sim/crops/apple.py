@@ -65,7 +65,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -73,6 +73,7 @@ import pybullet as p
 
 from harvest_bt.sim import props
 from harvest_bt.sim.grippers.four_finger import SkinContact
+from harvest_bt.sim.crops.common import dataclass_from_mapping, disturbance_ranges, draw, field_of
 from harvest_bt.sim.world import FruitTruth, SimWorld
 
 RIPE_RGBA = (0.78, 0.09, 0.11, 1.0)
@@ -137,15 +138,7 @@ class Layout:
 
     @classmethod
     def from_mapping(cls, values: Mapping[str, Any] | Layout | None) -> Layout:
-        if values is None:
-            return cls()
-        if isinstance(values, Layout):
-            return values
-        known = {f.name for f in fields(cls)}
-        unknown = sorted(set(values) - known)
-        if unknown:
-            raise ValueError(f"unknown apple layout keys {unknown}; known: {sorted(known)}")
-        return cls(**{k: tuple(v) if isinstance(v, list) else v for k, v in values.items()})
+        return dataclass_from_mapping(cls, values, "apple layout")
 
 
 DISTURBANCE_DEFAULTS: dict[str, tuple[float, float]] = {
@@ -230,14 +223,6 @@ class Watched:
     tcp_local: np.ndarray
     fingers: tuple[tuple[float, int], ...]
     skin: SkinContact
-
-
-def _get(obj: Any, key: str, default: Any = None) -> Any:
-    if obj is None:
-        return default
-    if isinstance(obj, Mapping):
-        return obj.get(key, default)
-    return getattr(obj, key, default)
 
 
 def _frame(world: SimWorld, body: int, link: int) -> tuple[np.ndarray, np.ndarray]:
@@ -513,18 +498,9 @@ def _quaternion(basis: np.ndarray) -> list[float]:
     return [x, y, z, w]
 
 
-def _draw(world: SimWorld, rng_range: tuple[float, float]) -> float:
-    lo, hi = rng_range
-    return float(world.rng.uniform(lo, hi)) if hi > lo else float(lo)
-
-
 def _disturbance_ranges(disturbances: Any) -> tuple[dict[str, tuple[float, float]], float]:
-    ranges = dict(DISTURBANCE_DEFAULTS)
-    for key in DISTURBANCE_DEFAULTS:
-        value = _get(disturbances, key)
-        if value is not None:
-            ranges[key] = (float(value[0]), float(value[1])) if isinstance(value, (list, tuple)) else (float(value),) * 2
-    leaf = _get(disturbances, "leaf_interference")
+    ranges = disturbance_ranges(disturbances, DISTURBANCE_DEFAULTS)
+    leaf = field_of(disturbances, "leaf_interference")
     return ranges, LEAF_INTERFERENCE_DEFAULT if leaf is None else float(leaf)
 
 
@@ -605,17 +581,17 @@ def _leaf_body(world: SimWorld, params: ModelParams, centre: np.ndarray) -> tupl
 def _add_fruit(world: SimWorld, branch: AppleBranch, fruit_id: int, x: float, ripe: bool,
                ranges: dict[str, tuple[float, float]], leaf_probability: float) -> None:
     lay, prm, cid = branch.layout, branch.params, world.client
-    radius = _draw(world, lay.fruit_diameter_mm) / 2000.0
-    mass = _draw(world, lay.fruit_mass_g) / 1000.0
-    stem_length = _draw(world, lay.stem_length_mm) / 1000.0
-    stem_d = _draw(world, ranges["stem_diameter_mm"])
-    approach = _draw(world, ranges["approach_offset_mm"]) / 1000.0
-    lateral = _draw(world, ranges["lateral_offset_mm"]) / 1000.0
+    radius = draw(world, lay.fruit_diameter_mm) / 2000.0
+    mass = draw(world, lay.fruit_mass_g) / 1000.0
+    stem_length = draw(world, lay.stem_length_mm) / 1000.0
+    stem_d = draw(world, ranges["stem_diameter_mm"])
+    approach = draw(world, ranges["approach_offset_mm"]) / 1000.0
+    lateral = draw(world, ranges["lateral_offset_mm"]) / 1000.0
     lateral_angle = float(world.rng.uniform(-math.pi, math.pi))
     has_leaf = bool(world.rng.random() < leaf_probability)
     leaf_finger = int(world.rng.integers(4))
-    ratio = _draw(world, LEAF_FRICTION_RATIO)
-    leaf_strength = _draw(world, LEAF_STEM_BREAK_N)
+    ratio = draw(world, LEAF_FRICTION_RATIO)
+    leaf_strength = draw(world, LEAF_STEM_BREAK_N)
     ox, oy, oz = lay.origin
     junction = np.array([x, oy, oz - lay.branch_radius_m - lay.spur_length_m])
     centre = junction - np.array([0.0, 0.0, stem_length + radius])
@@ -657,17 +633,17 @@ def build(world: SimWorld, scenario: Any) -> AppleBranch:
     hang evenly spaced along the branch; ``round(count * ripe_fraction)`` of them, chosen by the seed,
     are ripe.
     """
-    fruits = _get(scenario, "fruits", {})
-    count = int(_get(fruits, "count", 4))
-    ripe_count = int(round(count * float(_get(fruits, "ripe_fraction", 0.5))))
-    layout = Layout.from_mapping(_get(scenario, "layout"))
-    model = _get(scenario, "model")
+    fruits = field_of(scenario, "fruits", {})
+    count = int(field_of(fruits, "count", 4))
+    ripe_count = int(round(count * float(field_of(fruits, "ripe_fraction", 0.5))))
+    layout = Layout.from_mapping(field_of(scenario, "layout"))
+    model = field_of(scenario, "model")
     params = model if isinstance(model, ModelParams) else ModelParams(**(model or {}))
     branch = AppleBranch(world, layout, params)
     _build_static(world, branch)
     ripe = np.zeros(count, dtype=bool)
     ripe[world.rng.permutation(count)[:ripe_count]] = True
-    ranges, leaf_probability = _disturbance_ranges(_get(scenario, "disturbances"))
+    ranges, leaf_probability = _disturbance_ranges(field_of(scenario, "disturbances"))
     ox = layout.origin[0]
     spacing = layout.row_length_m / max(count, 1)
     for i in range(count):

@@ -58,13 +58,14 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 import pybullet as p
 
 from harvest_bt.sim import props
+from harvest_bt.sim.crops.common import dataclass_from_mapping, disturbance_ranges, draw, field_of
 from harvest_bt.sim.world import FruitTruth, SimWorld
 
 RIPE_RGBA = (0.80, 0.05, 0.09, 1.0)
@@ -121,15 +122,7 @@ class Layout:
 
     @classmethod
     def from_mapping(cls, values: Mapping[str, Any] | Layout | None) -> Layout:
-        if values is None:
-            return cls()
-        if isinstance(values, Layout):
-            return values
-        known = {f.name for f in fields(cls)}
-        unknown = sorted(set(values) - known)
-        if unknown:
-            raise ValueError(f"unknown strawberry layout keys {unknown}; known: {sorted(known)}")
-        return cls(**{k: tuple(v) if isinstance(v, list) else v for k, v in values.items()})
+        return dataclass_from_mapping(cls, values, "strawberry layout")
 
 
 DISTURBANCE_DEFAULTS: dict[str, tuple[float, float]] = {
@@ -191,14 +184,6 @@ class Watched:
     body: int
     link: int
     tcp_local: np.ndarray
-
-
-def _get(obj: Any, key: str, default: Any = None) -> Any:
-    if obj is None:
-        return default
-    if isinstance(obj, Mapping):
-        return obj.get(key, default)
-    return getattr(obj, key, default)
 
 
 class StrawberryPlant:
@@ -419,32 +404,18 @@ def _build_static(world: SimWorld, plant: StrawberryPlant) -> None:
         plant.floor_body = p.createMultiBody(0, plane, -1, (0, 0, 0), physicsClientId=cid)
 
 
-def _draw(world: SimWorld, rng_range: tuple[float, float]) -> float:
-    lo, hi = rng_range
-    return float(world.rng.uniform(lo, hi)) if hi > lo else float(lo)
-
-
-def _disturbance_ranges(disturbances: Any) -> dict[str, tuple[float, float]]:
-    ranges = dict(DISTURBANCE_DEFAULTS)
-    for key in DISTURBANCE_DEFAULTS:
-        value = _get(disturbances, key)
-        if value is not None:
-            ranges[key] = (float(value[0]), float(value[1])) if isinstance(value, (list, tuple)) else (float(value),) * 2
-    return ranges
-
-
 def _add_fruit(world: SimWorld, plant: StrawberryPlant, fruit_id: int, x: float, ripe: bool,
                ranges: dict[str, tuple[float, float]]) -> None:
     lay, prm, cid = plant.layout, plant.params, world.client
-    radius = _draw(world, lay.fruit_diameter_mm) / 2000.0
-    mass = _draw(world, lay.fruit_mass_g) / 1000.0
-    drop = _draw(world, lay.hang_drop_m)
-    tilt = math.radians(_draw(world, ranges["peduncle_tilt_deg"]))
+    radius = draw(world, lay.fruit_diameter_mm) / 2000.0
+    mass = draw(world, lay.fruit_mass_g) / 1000.0
+    drop = draw(world, lay.hang_drop_m)
+    tilt = math.radians(draw(world, ranges["peduncle_tilt_deg"]))
     tilt_azimuth = float(world.rng.uniform(-math.pi, math.pi))
-    approach = _draw(world, ranges["approach_offset_mm"]) / 1000.0
-    lateral = _draw(world, ranges["lateral_offset_mm"]) / 1000.0
+    approach = draw(world, ranges["approach_offset_mm"]) / 1000.0
+    lateral = draw(world, ranges["lateral_offset_mm"]) / 1000.0
     lateral_angle = float(world.rng.uniform(-math.pi, math.pi))
-    stem_d = _draw(world, ranges["stem_diameter_mm"])
+    stem_d = draw(world, ranges["stem_diameter_mm"])
     length = lay.pedicel_length_m
     ox, oy, oz = lay.origin
     centre = np.array([x, oy - lay.overhang_m, oz - drop])
@@ -513,17 +484,17 @@ def build(world: SimWorld, scenario: Any) -> StrawberryPlant:
     optionally ``model`` (a :class:`ModelParams` or mapping). Fruits are spread evenly along the
     row; ``round(count * ripe_fraction)`` of them, chosen by the seed, are ripe.
     """
-    fruits = _get(scenario, "fruits", {})
-    count = int(_get(fruits, "count", 6))
-    ripe_count = int(round(count * float(_get(fruits, "ripe_fraction", 0.5))))
-    layout = Layout.from_mapping(_get(scenario, "layout"))
-    model = _get(scenario, "model")
+    fruits = field_of(scenario, "fruits", {})
+    count = int(field_of(fruits, "count", 6))
+    ripe_count = int(round(count * float(field_of(fruits, "ripe_fraction", 0.5))))
+    layout = Layout.from_mapping(field_of(scenario, "layout"))
+    model = field_of(scenario, "model")
     params = model if isinstance(model, ModelParams) else ModelParams(**(model or {}))
     plant = StrawberryPlant(world, layout, params)
     _build_static(world, plant)
     ripe = np.zeros(count, dtype=bool)
     ripe[world.rng.permutation(count)[:ripe_count]] = True
-    ranges = _disturbance_ranges(_get(scenario, "disturbances"))
+    ranges = disturbance_ranges(field_of(scenario, "disturbances"), DISTURBANCE_DEFAULTS)
     ox = layout.origin[0]
     spacing = layout.row_length_m / max(count, 1)
     for i in range(count):

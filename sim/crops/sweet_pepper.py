@@ -80,7 +80,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -88,6 +88,7 @@ import pybullet as p
 
 from harvest_bt.sim import props
 from harvest_bt.sim.grippers.swing_cutter import BladeSweep
+from harvest_bt.sim.crops.common import dataclass_from_mapping, disturbance_ranges, draw, field_of
 from harvest_bt.sim.world import FruitTruth, SimWorld
 
 RIPE_RGBA = (0.78, 0.07, 0.05, 1.0)
@@ -178,15 +179,7 @@ class Layout:
 
     @classmethod
     def from_mapping(cls, values: Mapping[str, Any] | Layout | None) -> Layout:
-        if values is None:
-            return cls()
-        if isinstance(values, Layout):
-            return values
-        known = {f.name for f in fields(cls)}
-        unknown = sorted(set(values) - known)
-        if unknown:
-            raise ValueError(f"unknown sweet_pepper layout keys {unknown}; known: {sorted(known)}")
-        return cls(**{k: tuple(v) if isinstance(v, list) else v for k, v in values.items()})
+        return dataclass_from_mapping(cls, values, "sweet_pepper layout")
 
 
 DISTURBANCE_DEFAULTS: dict[str, tuple[float, float]] = {
@@ -268,14 +261,6 @@ class RecoveryChute:
         """Where to let a fruit go (the grasp centre, the fruit hanging below it): 0.15 m above the middle
         of the trough."""
         return self.lip + 0.5 * (self.mouth - self.lip) + np.array([0.0, 0.0, 0.15])
-
-
-def _get(obj: Any, key: str, default: Any = None) -> Any:
-    if obj is None:
-        return default
-    if isinstance(obj, Mapping):
-        return obj.get(key, default)
-    return getattr(obj, key, default)
 
 
 def _rotation_vector(q_from: tuple, q_to: tuple) -> np.ndarray:
@@ -606,20 +591,6 @@ def _z_to(direction: np.ndarray) -> tuple[float, float, float, float]:
     return p.getQuaternionFromAxisAngle((axis / s).tolist(), math.atan2(s, float(direction @ z)))
 
 
-def _draw(world: SimWorld, rng_range: tuple[float, float]) -> float:
-    lo, hi = rng_range
-    return float(world.rng.uniform(lo, hi)) if hi > lo else float(lo)
-
-
-def _disturbance_ranges(disturbances: Any) -> dict[str, tuple[float, float]]:
-    ranges = dict(DISTURBANCE_DEFAULTS)
-    for key in DISTURBANCE_DEFAULTS:
-        value = _get(disturbances, key)
-        if value is not None:
-            ranges[key] = (float(value[0]), float(value[1])) if isinstance(value, (list, tuple)) else (float(value),) * 2
-    return ranges
-
-
 @dataclass
 class _Draft:
     """A fruit's drawn pose before its bodies exist."""
@@ -655,20 +626,20 @@ def _stem_positions(lay: Layout) -> np.ndarray:
 
 def _draw_fruit(world: SimWorld, lay: Layout, stem: int, stems: np.ndarray, ranges: dict, placed: list[_Draft]) -> _Draft:
     """Draw one fruit's node, tilt and size until it clears the stems and the fruits placed so far."""
-    diameter = _draw(world, lay.fruit_diameter_mm) / 1000.0
+    diameter = draw(world, lay.fruit_diameter_mm) / 1000.0
     radius = diameter / 2.0
-    half_height = max(radius, _draw(world, lay.fruit_aspect) * diameter / 2.0)
-    mass = _draw(world, lay.fruit_mass_g) / 1000.0
-    length = _draw(world, lay.peduncle_length_m)
-    stem_d = _draw(world, ranges["stem_diameter_mm"])
-    tilt = math.radians(_draw(world, ranges["peduncle_tilt_deg"]))
+    half_height = max(radius, draw(world, lay.fruit_aspect) * diameter / 2.0)
+    mass = draw(world, lay.fruit_mass_g) / 1000.0
+    length = draw(world, lay.peduncle_length_m)
+    stem_d = draw(world, ranges["stem_diameter_mm"])
+    tilt = math.radians(draw(world, ranges["peduncle_tilt_deg"]))
     for _ in range(500):
-        z = _draw(world, lay.node_height_m)
+        z = draw(world, lay.node_height_m)
         yaw = math.radians(float(world.rng.uniform(-lay.branch_yaw_deg, lay.branch_yaw_deg)))
-        reach = _draw(world, lay.branch_length_m)
+        reach = draw(world, lay.branch_length_m)
         sx, sy = stems[stem]
         node = np.array([sx + reach * math.sin(yaw), sy - reach * math.cos(yaw), z])
-        azimuth = math.radians(_draw(world, lay.tilt_azimuth_deg))
+        azimuth = math.radians(draw(world, lay.tilt_azimuth_deg))
         axis = np.array([-math.sin(tilt) * math.cos(azimuth), -math.sin(tilt) * math.sin(azimuth), math.cos(tilt)])
         draft = _Draft(stem, node, axis, radius, half_height, mass, length, stem_d, math.degrees(tilt))
         if _clear(draft, lay, stems, placed):
@@ -729,7 +700,7 @@ def _add_leaves(world: SimWorld, lay: Layout, stems: np.ndarray, drafts: list[_D
     for _ in range(lay.leaves):
         for _try in range(30):
             sx, sy = stems[int(world.rng.integers(len(stems)))]
-            z = _draw(world, lay.leaf_height_m)
+            z = draw(world, lay.leaf_height_m)
             azimuth = float(world.rng.uniform(-math.pi, math.pi))
             droop = float(world.rng.uniform(0.2, 0.7))
             direction = np.array([math.cos(azimuth) * math.cos(droop), math.sin(azimuth) * math.cos(droop), -math.sin(droop)])
@@ -850,16 +821,16 @@ def build(world: SimWorld, scenario: Any) -> SweetPepperPlant:
     to a cut peduncle) and optionally ``model`` (a :class:`ModelParams` or mapping). Fruit i hangs on
     stem i mod ``stems``; ``round(count * ripe_fraction)`` of them, chosen by the seed, are ripe.
     """
-    fruits = _get(scenario, "fruits", {})
-    count = int(_get(fruits, "count", 6))
-    ripe_count = int(round(count * float(_get(fruits, "ripe_fraction", 0.67))))
-    layout = Layout.from_mapping(_get(scenario, "layout"))
-    model = _get(scenario, "model")
+    fruits = field_of(scenario, "fruits", {})
+    count = int(field_of(fruits, "count", 6))
+    ripe_count = int(round(count * float(field_of(fruits, "ripe_fraction", 0.67))))
+    layout = Layout.from_mapping(field_of(scenario, "layout"))
+    model = field_of(scenario, "model")
     params = model if isinstance(model, ModelParams) else ModelParams(**(model or {}))
     plant = SweetPepperPlant(world, layout, params)
     ripe = np.zeros(count, dtype=bool)
     ripe[world.rng.permutation(count)[:ripe_count]] = True
-    ranges = _disturbance_ranges(_get(scenario, "disturbances"))
+    ranges = disturbance_ranges(field_of(scenario, "disturbances"), DISTURBANCE_DEFAULTS)
     stems = _stem_positions(layout)
     drafts: list[_Draft] = []
     for i in range(count):
