@@ -13,7 +13,8 @@ import pybullet as p
 
 from harvest_bt.errors import ConfigError, Location, Problem
 from harvest_bt.robots.interfaces.cutter import Cutter, CutterState
-from harvest_bt.sim.drivers.parallel_jaw import SimParallelJaw, ignore_arm_collisions
+from harvest_bt.sim.drivers.mounting import ignore_arm_collisions
+from harvest_bt.sim.drivers.parallel_jaw import SimParallelJaw
 from harvest_bt.sim.grippers.swing_cutter import SwingCutterModel, SwingCutterParams
 from harvest_bt.sim.world import SimWorld
 

@@ -14,10 +14,9 @@ from dataclasses import dataclass, fields
 from typing import Any
 
 import numpy as np
-import pybullet as p
 
-from harvest_bt.errors import ConfigError, Location, Problem
 from harvest_bt.robots.interfaces.four_finger import FourFingerGripper
+from harvest_bt.sim.drivers.mounting import attach, model_fields, mounting_arm
 from harvest_bt.sim.grippers.four_finger import FINGER_ANGLES_DEG, FourFingerGripperModel, FourFingerParams
 from harvest_bt.sim.world import SimWorld
 
@@ -119,36 +118,19 @@ class SimFourFingerDriver(SimFourFingerGripper):
     Params = FourFingerDriverParams
 
     def __init__(self, params: FourFingerDriverParams, robot: Any) -> None:
-        arm = robot.drivers.get("arm")
-        if arm is None:
-            raise ConfigError(Problem(Location(robot.profile.file), "the gripper 'sim.four_finger_finray' mounts "
-                                      "on the arm: list 'arm' before 'gripper' in the profile"))
-        model_params = {f.name: getattr(params, f.name) for f in fields(FourFingerParams)}
-        super().__init__(robot.backend.scene.world, mount=(arm.body, arm.model.flange_link), **model_params)
+        arm = mounting_arm(robot, "sim.four_finger_finray")
+        super().__init__(robot.backend.scene.world, mount=(arm.body, arm.model.flange_link),
+                         **model_fields(params, FourFingerParams))
         self.max_pressure_mpa = params.max_pressure_mpa
-        tcp = self.tcp_local[2]
-        if abs(arm.params.tool_offset_m - tcp) > 1e-6:
-            raise ConfigError(Problem(robot.profile.drivers["arm"].loc, f"the arm's tool_offset_m is "
-                                      f"{arm.params.tool_offset_m} m but the gripper's grasp centre is {tcp} m "
-                                      f"from the flange: set tool_offset_m: {tcp}"))
-        arm.allow_contact(self.body)
-        self._ignore_arm_collisions(arm)
-        crop = robot.backend.scene.crop
-        if hasattr(crop, "watch"):
-            crop.watch(self.body, tcp_local=self.tcp_local, **self._watch_extras(crop))
+        attach(robot, arm, self.body, self.tcp_local, self._watch_extras(robot.backend.scene.crop))
 
     def _watch_extras(self, crop: Any) -> dict[str, Any]:
         """The finger links and skin model, for crops whose ``watch`` takes them (the apple branch)."""
+        if not hasattr(crop, "watch"):
+            return {}
         accepted = inspect.signature(crop.watch).parameters
         extras = {"fingers": self.model.finger_links, "skin": self.model.params.skin}
         return {k: v for k, v in extras.items() if k in accepted}
-
-    def _ignore_arm_collisions(self, arm: Any) -> None:
-        """No collisions between the gripper and any arm link (the palm's back overlaps wrist_3_link)."""
-        client = self.model.world.client
-        for link in range(-1, p.getNumJoints(arm.body, physicsClientId=client)):
-            for own in range(-1, p.getNumJoints(self.body, physicsClientId=client)):
-                p.setCollisionFilterPair(arm.body, self.body, link, own, 0, physicsClientId=client)
 
     def safe_stop(self) -> None:
         """Runtime hook: release the fruit (open every finger)."""

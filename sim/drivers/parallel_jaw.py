@@ -11,10 +11,8 @@ from __future__ import annotations
 from dataclasses import dataclass, fields
 from typing import Any
 
-import pybullet as p
-
-from harvest_bt.errors import ConfigError, Location, Problem
 from harvest_bt.robots.interfaces.parallel_gripper import ParallelGripper
+from harvest_bt.sim.drivers.mounting import attach, model_fields, mounting_arm
 from harvest_bt.sim.grippers.parallel_jaw import ParallelJawModel, ParallelJawParams
 from harvest_bt.sim.world import SimWorld
 
@@ -124,33 +122,13 @@ class SimParallelJawDriver(SimParallelJaw):
     Params = ParallelJawDriverParams
 
     def __init__(self, params: ParallelJawDriverParams, robot: Any) -> None:
-        arm = robot.drivers.get("arm")
-        if arm is None:
-            raise ConfigError(Problem(Location(robot.profile.file), "the gripper 'sim.parallel_jaw' mounts on "
-                                      "the arm: list 'arm' before 'gripper' in the profile"))
-        model_params = {f.name: getattr(params, f.name) for f in fields(ParallelJawParams)}
-        super().__init__(robot.backend.scene.world, mount=(arm.body, arm.model.flange_link), **model_params)
+        arm = mounting_arm(robot, "sim.parallel_jaw")
+        super().__init__(robot.backend.scene.world, mount=(arm.body, arm.model.flange_link),
+                         **model_fields(params, ParallelJawParams))
         self.grasp_force_n = params.grasp_force_n
         self.max_force_n = params.max_force_n
-        tcp = self.tcp_local[2]
-        if abs(arm.params.tool_offset_m - tcp) > 1e-6:
-            raise ConfigError(Problem(robot.profile.drivers["arm"].loc, f"the arm's tool_offset_m is "
-                                      f"{arm.params.tool_offset_m} m but the gripper's grasp centre is {tcp:.6g} m "
-                                      f"from the flange: set tool_offset_m: {tcp:.6g}"))
-        arm.allow_contact(self.body)
-        ignore_arm_collisions(arm, self.body)
-        crop = robot.backend.scene.crop
-        if hasattr(crop, "watch"):
-            crop.watch(self.body, tcp_local=self.tcp_local)
+        attach(robot, arm, self.body, self.tcp_local)
 
     def safe_stop(self) -> None:
         """Runtime hook: open the jaws (the paper's failure response: the gripper opens)."""
         self.open_fully()
-
-
-def ignore_arm_collisions(arm: Any, body: int) -> None:
-    """No collisions between a flange-mounted tool and any arm link (the weld only filters the flange)."""
-    client = arm.world.client
-    for link in range(-1, p.getNumJoints(arm.body, physicsClientId=client)):
-        for own in range(-1, p.getNumJoints(body, physicsClientId=client)):
-            p.setCollisionFilterPair(arm.body, body, link, own, 0, physicsClientId=client)

@@ -10,10 +10,8 @@ from __future__ import annotations
 from dataclasses import dataclass, fields
 from typing import Any
 
-import pybullet as p
-
-from harvest_bt.errors import ConfigError, Location, Problem
 from harvest_bt.robots.interfaces.gripper import ThreeFingerGripper
+from harvest_bt.sim.drivers.mounting import attach, model_fields, mounting_arm
 from harvest_bt.sim.grippers.three_finger import ThreeFingerGripperModel, ThreeFingerParams
 from harvest_bt.sim.world import SimWorld
 
@@ -106,34 +104,11 @@ class SimThreeFingerDriver(SimThreeFingerGripper):
     Params = ThreeFingerDriverParams
 
     def __init__(self, params: ThreeFingerDriverParams, robot: Any) -> None:
-        arm = robot.drivers.get("arm")
-        if arm is None:
-            raise ConfigError(Problem(Location(robot.profile.file), "the gripper 'sim.three_finger_pps' mounts "
-                                      "on the arm: list 'arm' before 'gripper' in the profile"))
-        model_params = {f.name: getattr(params, f.name) for f in fields(ThreeFingerParams)}
-        super().__init__(robot.backend.scene.world, mount=(arm.body, arm.model.flange_link), **model_params)
+        arm = mounting_arm(robot, "sim.three_finger_pps")
+        super().__init__(robot.backend.scene.world, mount=(arm.body, arm.model.flange_link),
+                         **model_fields(params, ThreeFingerParams))
         self.max_force_n = params.max_force_n
-        tcp = self.tcp_local[2]
-        if abs(arm.params.tool_offset_m - tcp) > 1e-6:
-            raise ConfigError(Problem(robot.profile.drivers["arm"].loc, f"the arm's tool_offset_m is "
-                                      f"{arm.params.tool_offset_m} m but the gripper's grasp centre is {tcp} m "
-                                      f"from the flange: set tool_offset_m: {tcp}"))
-        arm.allow_contact(self.body)
-        self._ignore_arm_collisions(arm)
-        crop = robot.backend.scene.crop
-        if hasattr(crop, "watch"):
-            crop.watch(self.body, tcp_local=self.tcp_local)
-
-    def _ignore_arm_collisions(self, arm: Any) -> None:
-        """No collisions between the gripper and any arm link, as ``SimArm.mount`` does.
-
-        The weld only filters the flange link; the palm's back face overlaps wrist_3_link, and that
-        contact (about 900 N) fought the weld and twisted the wrist 4 deg off every goal.
-        """
-        client = self.model.world.client
-        for link in range(-1, p.getNumJoints(arm.body, physicsClientId=client)):
-            for own in range(-1, len(self.model.finger_links)):
-                p.setCollisionFilterPair(arm.body, self.body, link, own, 0, physicsClientId=client)
+        attach(robot, arm, self.body, self.tcp_local)
 
     def safe_stop(self) -> None:
         """Runtime hook: release the fruit (open to F_ref = 0)."""
