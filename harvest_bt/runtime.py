@@ -174,8 +174,9 @@ class Runtime:
         return [n for n in dict.fromkeys(running + ticked) if n.status is Status.RUNNING]
 
     def _failed_leaf(self) -> str | None:
-        """Why the root failed: the first leaf that returned FAILURE on the last tick."""
-        for node in self._ticked:
+        """Why the root failed: the last leaf that returned FAILURE on the last tick (earlier ones
+        were handled, by a selector say; the last is the one the root's failure came from)."""
+        for node in reversed(self._ticked):
             if not node.children and node.status is Status.FAILURE:
                 detail = f": {node.feedback_message}" if node.feedback_message else ""
                 return f"{node.trace_path} failed{detail}"

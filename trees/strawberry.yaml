@@ -63,12 +63,13 @@ subtrees:
           name: detach
         - deposit: {crop: strawberry, target: "{target}"}
 
-  give_up_fruit:                         # remember the fruit and why, let go, back off, go on
+  give_up_fruit:                         # remember the fruit and why, let go, back off, go home, go on
     root:
       sequence:
         - skip_target: {target: "{target}", skipped: "{skipped}"}
         - force_success: {release: {}}
         - force_success: {retract: {distance_m: 0.05}}
+        - force_success: {home: {}}      # a clear start for the next fruit's plan
 
 root:
   sequence:

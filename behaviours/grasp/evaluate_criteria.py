@@ -187,8 +187,7 @@ class EvaluateCriteria(Leaf):
         self.write("reposition", move)
         self.emit("criteria", fired=fired, T=_rounded(moments), dF=_rounded(diffs), F_eq=round(f_eq, 4),
                   reposition=[round(v, 5) for v in move])
-        self.feedback_message = f"{fired} criterion fired at F_eq {f_eq:.2f} N"
-        return Status.FAILURE
+        return self.failed(f"{fired} criterion fired at F_eq {f_eq:.2f} N")
 
     def _secured(self) -> Status:
         moments, diffs, f_eq = self._last if self._last is not None else (np.zeros(3), np.zeros(3), 0.0)

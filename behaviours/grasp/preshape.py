@@ -86,8 +86,7 @@ class Preshape(Leaf):
 
     def update(self) -> Status:
         if self.goal is None:
-            self.feedback_message = "the target has no radius to pre-close to"
-            return Status.FAILURE
+            return self.failed("the target has no radius to pre-close to")
         frame = self.frames.fresh()
         armed = self.armed_at is None or self.gripper.position_steps() >= self.armed_at
         contact = armed and frame is not None and float(finger_totals(frame.data).max()) >= self.params.contact_n

@@ -93,8 +93,7 @@ class Release(Leaf):
             self.goal = 0                      # still touching at the pre-close width: open fully
             self.gripper.open_fully()
             return Status.RUNNING
-        self.feedback_message = f"the fingers still feel {self.f_eq:.2f} N when fully open"
-        return Status.FAILURE
+        return self.failed(f"the fingers still feel {self.f_eq:.2f} N when fully open")
 
     def terminate(self, new_status: Status) -> None:
         if self._active and new_status == Status.INVALID:

@@ -151,6 +151,5 @@ class TwistDetach(Leaf):
         if self._motion is not None:
             self.arm.stop()
             self._motion = None
-        self.feedback_message = reason
         self.emit("detach_motion", technique=self.params.technique, phase="failed", reason=reason)
-        return Status.FAILURE
+        return self.failed(reason)
