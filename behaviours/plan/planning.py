@@ -73,7 +73,8 @@ class PlanningLeaf(Leaf):
 
     def start_plan(self, goals: list[np.ndarray], params: PlanningParams, ignore: tuple[int, ...] = ()) -> None:
         checker = self.arm.collision_world()
-        start = self.arm.joint_positions()
+        # A joint servoed to its limit can settle a hair beyond it: plan from the limit itself.
+        start = np.clip(self.arm.joint_positions(), self.arm.lower_limits, self.arm.upper_limits)
         seed = params.seed if params.seed is not None else self.ctx.seed * 1000 + self._plans
         self._plans += 1
         settings = PlannerSettings(planner=params.planner, time_limit=3600.0, resolution=params.resolution_rad,
