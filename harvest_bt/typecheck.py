@@ -11,7 +11,10 @@ from __future__ import annotations
 import dataclasses
 import types
 import typing
-from typing import Any, Literal
+from collections.abc import Mapping
+from typing import Any, Literal, TypeVar
+
+T = TypeVar("T")
 
 
 class TypeMismatch(Exception):
@@ -148,3 +151,16 @@ def json_schema(annotation: Any) -> dict[str, Any]:
         return {"type": "object"}
     simple = {bool: "boolean", int: "integer", float: "number", str: "string", type(None): "null"}
     return {"type": simple[annotation]} if annotation in simple else {}
+
+
+def dataclass_from_mapping(cls: type[T], values: Mapping[str, Any] | T | None, what: str) -> T:
+    """A crop's ``Layout`` (or ``ModelParams``) from a scenario mapping; lists become tuples."""
+    if values is None:
+        return cls()
+    if isinstance(values, cls):
+        return values
+    known = {f.name for f in dataclasses.fields(cls)}
+    unknown = sorted(set(values) - known)
+    if unknown:
+        raise ValueError(f"unknown {what} keys {unknown}; known: {sorted(known)}")
+    return cls(**{k: tuple(v) if isinstance(v, list) else v for k, v in values.items()})

@@ -73,8 +73,9 @@ import pybullet as p
 
 from harvest_bt.sim import props
 from harvest_bt.sim.grippers.four_finger import SkinContact
-from harvest_bt.sim.crops.common import dataclass_from_mapping, disturbance_ranges, draw, field_of
+from harvest_bt.sim.crops.common import disturbance_ranges, draw, field_of
 from harvest_bt.sim.world import FruitTruth, SimWorld
+from harvest_bt.typecheck import dataclass_from_mapping
 
 RIPE_RGBA = (0.78, 0.09, 0.11, 1.0)
 """Ripe apple: saturated red (hue about 358 deg, saturation 0.88, value 0.78)."""

@@ -1,15 +1,14 @@
-"""What every crop module does the same way: read its scenario fields, draw its disturbances."""
+"""What every crop module does the same way: read its scenario fields, draw its disturbances.
+
+``dataclass_from_mapping`` (``harvest_bt.typecheck``) builds their ``Layout`` from a scenario mapping.
+"""
 
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import fields
-from typing import Any, TypeVar
+from typing import Any
 
 from harvest_bt.sim.world import SimWorld
-
-T = TypeVar("T")
-
 
 def field_of(obj: Any, key: str, default: Any = None) -> Any:
     """``obj[key]`` of a mapping or ``obj.key`` of an object (a parsed scenario or a plain dict)."""
@@ -18,19 +17,6 @@ def field_of(obj: Any, key: str, default: Any = None) -> Any:
     if isinstance(obj, Mapping):
         return obj.get(key, default)
     return getattr(obj, key, default)
-
-
-def dataclass_from_mapping(cls: type[T], values: Mapping[str, Any] | T | None, what: str) -> T:
-    """A crop's ``Layout`` (or ``ModelParams``) from a scenario mapping; lists become tuples."""
-    if values is None:
-        return cls()
-    if isinstance(values, cls):
-        return values
-    known = {f.name for f in fields(cls)}
-    unknown = sorted(set(values) - known)
-    if unknown:
-        raise ValueError(f"unknown {what} keys {unknown}; known: {sorted(known)}")
-    return cls(**{k: tuple(v) if isinstance(v, list) else v for k, v in values.items()})
 
 
 def draw(world: SimWorld, rng_range: tuple[float, float]) -> float:

@@ -65,8 +65,9 @@ import numpy as np
 import pybullet as p
 
 from harvest_bt.sim import props
-from harvest_bt.sim.crops.common import dataclass_from_mapping, disturbance_ranges, draw, field_of
+from harvest_bt.sim.crops.common import disturbance_ranges, draw, field_of
 from harvest_bt.sim.world import FruitTruth, SimWorld
+from harvest_bt.typecheck import dataclass_from_mapping
 
 RIPE_RGBA = (0.80, 0.05, 0.09, 1.0)
 """Ripe fruit: saturated red (hue about 357 deg)."""

@@ -88,8 +88,9 @@ import pybullet as p
 
 from harvest_bt.sim import props
 from harvest_bt.sim.grippers.swing_cutter import BladeSweep
-from harvest_bt.sim.crops.common import dataclass_from_mapping, disturbance_ranges, draw, field_of
+from harvest_bt.sim.crops.common import disturbance_ranges, draw, field_of
 from harvest_bt.sim.world import FruitTruth, SimWorld
+from harvest_bt.typecheck import dataclass_from_mapping
 
 RIPE_RGBA = (0.78, 0.07, 0.05, 1.0)
 UNRIPE_RGBA = (0.20, 0.66, 0.06, 1.0)

@@ -6,17 +6,18 @@ hands the swept sector to the crop's ``cut`` (see that module and ``harvest_bt.s
 
 from __future__ import annotations
 
-from dataclasses import dataclass, fields, replace
+from dataclasses import dataclass, replace
 from typing import Any
 
 import pybullet as p
 
 from harvest_bt.errors import ConfigError, Location, Problem
 from harvest_bt.robots.interfaces.cutter import Cutter, CutterState
-from harvest_bt.sim.drivers.mounting import ignore_arm_collisions
+from harvest_bt.sim.drivers.mounting import ignore_arm_collisions, model_fields
 from harvest_bt.sim.drivers.parallel_jaw import SimParallelJaw
 from harvest_bt.sim.grippers.swing_cutter import SwingCutterModel, SwingCutterParams
 from harvest_bt.sim.world import SimWorld
+from harvest_bt.typecheck import dataclass_from_mapping
 
 Pose = tuple[tuple[float, float, float], tuple[float, float, float, float]]
 
@@ -35,11 +36,7 @@ class SimSwingCutter(Cutter):
 
     def __init__(self, world: SimWorld, gripper: SimParallelJaw | None = None, mount: tuple[int, int] | None = None,
                  offset: Pose = ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 1.0)), crop: Any = None, **params: Any) -> None:
-        known = {f.name for f in fields(SwingCutterParams)}
-        unknown = sorted(set(params) - known)
-        if unknown:
-            raise ValueError(f"unknown swing-cutter parameters {unknown}; known: {sorted(known)}")
-        prm = SwingCutterParams(**params)
+        prm = dataclass_from_mapping(SwingCutterParams, params, "swing-cutter parameter")
         if gripper is not None and "extended_pivot_z_m" not in params:
             prm = replace(prm, extended_pivot_z_m=gripper.tcp_local[2])
         self.model = SwingCutterModel(world, prm, mount=mount, offset=offset)
@@ -117,7 +114,7 @@ class SimSwingCutterDriver(SimSwingCutter):
         if arm is None or not isinstance(gripper, SimParallelJaw):
             raise ConfigError(Problem(Location(robot.profile.file), "the cutter 'sim.swing_cutter' sits beside a "
                                       "'sim.parallel_jaw' gripper on the arm: list 'arm' and 'gripper' before 'cutter'"))
-        values = {f.name: getattr(params, f.name) for f in fields(SwingCutterParams)}
+        values = model_fields(params, SwingCutterParams)
         if values["extended_pivot_z_m"] is None:
             del values["extended_pivot_z_m"]
         scene = robot.backend.scene

@@ -10,7 +10,7 @@ from __future__ import annotations
 import inspect
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -19,6 +19,7 @@ from harvest_bt.robots.interfaces.four_finger import FourFingerGripper
 from harvest_bt.sim.drivers.mounting import attach, model_fields, mounting_arm
 from harvest_bt.sim.grippers.four_finger import FINGER_ANGLES_DEG, FourFingerGripperModel, FourFingerParams
 from harvest_bt.sim.world import SimWorld
+from harvest_bt.typecheck import dataclass_from_mapping
 
 Pose = tuple[tuple[float, float, float], tuple[float, float, float, float]]
 
@@ -35,11 +36,8 @@ class SimFourFingerGripper(FourFingerGripper):
 
     def __init__(self, world: SimWorld, mount: tuple[int, int] | None = None,
                  offset: Pose = ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 1.0)), **params: Any) -> None:
-        known = {f.name for f in fields(FourFingerParams)}
-        unknown = sorted(set(params) - known)
-        if unknown:
-            raise ValueError(f"unknown four-finger gripper parameters {unknown}; known: {sorted(known)}")
-        self.model = FourFingerGripperModel(world, FourFingerParams(**params), mount=mount, offset=offset)
+        model_params = dataclass_from_mapping(FourFingerParams, params, "four-finger gripper parameter")
+        self.model = FourFingerGripperModel(world, model_params, mount=mount, offset=offset)
 
     @property
     def finger_angles_deg(self) -> tuple[float, float, float, float]:

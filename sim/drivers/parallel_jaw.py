@@ -8,13 +8,14 @@ sensors on its jaw and the swing cutter beside it are separate drivers (``sim.ja
 
 from __future__ import annotations
 
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 from typing import Any
 
 from harvest_bt.robots.interfaces.parallel_gripper import ParallelGripper
 from harvest_bt.sim.drivers.mounting import attach, model_fields, mounting_arm
 from harvest_bt.sim.grippers.parallel_jaw import ParallelJawModel, ParallelJawParams
 from harvest_bt.sim.world import SimWorld
+from harvest_bt.typecheck import dataclass_from_mapping
 
 Pose = tuple[tuple[float, float, float], tuple[float, float, float, float]]
 MOVING_SPEED_MPS = 0.001
@@ -35,11 +36,8 @@ class SimParallelJaw(ParallelGripper):
 
     def __init__(self, world: SimWorld, mount: tuple[int, int] | None = None,
                  offset: Pose = ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 1.0)), **params: Any) -> None:
-        known = {f.name for f in fields(ParallelJawParams)}
-        unknown = sorted(set(params) - known)
-        if unknown:
-            raise ValueError(f"unknown parallel-jaw gripper parameters {unknown}; known: {sorted(known)}")
-        self.model = ParallelJawModel(world, ParallelJawParams(**params), mount=mount, offset=offset)
+        model_params = dataclass_from_mapping(ParallelJawParams, params, "parallel-jaw gripper parameter")
+        self.model = ParallelJawModel(world, model_params, mount=mount, offset=offset)
 
     @property
     def body(self) -> int:

@@ -7,13 +7,14 @@ interface. The PPS arrays on its fingers are a separate driver (``harvest_bt.sim
 
 from __future__ import annotations
 
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 from typing import Any
 
 from harvest_bt.robots.interfaces.gripper import ThreeFingerGripper
 from harvest_bt.sim.drivers.mounting import attach, model_fields, mounting_arm
 from harvest_bt.sim.grippers.three_finger import ThreeFingerGripperModel, ThreeFingerParams
 from harvest_bt.sim.world import SimWorld
+from harvest_bt.typecheck import dataclass_from_mapping
 
 Pose = tuple[tuple[float, float, float], tuple[float, float, float, float]]
 
@@ -30,11 +31,8 @@ class SimThreeFingerGripper(ThreeFingerGripper):
 
     def __init__(self, world: SimWorld, mount: tuple[int, int] | None = None,
                  offset: Pose = ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 1.0)), **params: Any) -> None:
-        known = {f.name for f in fields(ThreeFingerParams)}
-        unknown = sorted(set(params) - known)
-        if unknown:
-            raise ValueError(f"unknown three-finger gripper parameters {unknown}; known: {sorted(known)}")
-        self.model = ThreeFingerGripperModel(world, ThreeFingerParams(**params), mount=mount, offset=offset)
+        model_params = dataclass_from_mapping(ThreeFingerParams, params, "three-finger gripper parameter")
+        self.model = ThreeFingerGripperModel(world, model_params, mount=mount, offset=offset)
 
     @property
     def steps_to_closure(self) -> int:
