@@ -57,6 +57,7 @@ from functools import cached_property
 import numpy as np
 import pybullet as p
 
+from harvest_bt.sim.grippers.weld import weld
 from harvest_bt.sim.world import SimWorld
 
 FINGER_ANGLES_DEG: tuple[float, float, float, float] = (45.0, 135.0, 225.0, 315.0)
@@ -239,7 +240,7 @@ class FourFingerGripperModel:
         self.rack_joints = (0, 2, 4, 6)
         self.pad_links = (1, 3, 5, 7)
         self.body = self._build(self._initial_pose(mount, offset))
-        self._mount = self._weld(mount, offset)
+        self._mount = weld(self.world.client, self.body, mount, offset)
         self._last_racks: tuple[float, ...] | None = None
         p.setJointMotorControlArray(self.body, list(self.pad_links), p.VELOCITY_CONTROL, forces=[0.0] * 4,
                                     physicsClientId=world.client)
@@ -315,17 +316,6 @@ class FourFingerGripperModel:
                 p.setCollisionFilterPair(body, body, a, b, 0, physicsClientId=cid)
         return body
 
-    def _weld(self, mount: tuple[int, int] | None, offset: tuple) -> int:
-        cid = self.world.client
-        if mount is None:
-            c = p.createConstraint(self.body, -1, -1, -1, p.JOINT_FIXED, [0, 0, 0], [0, 0, 0], offset[0],
-                                   childFrameOrientation=offset[1], physicsClientId=cid)
-        else:
-            body, link = mount
-            c = p.createConstraint(body, link, self.body, -1, p.JOINT_FIXED, [0, 0, 0], offset[0], [0, 0, 0],
-                                   parentFrameOrientation=offset[1], physicsClientId=cid)
-        p.changeConstraint(c, maxForce=2000.0, physicsClientId=cid)
-        return c
 
     # ---- motion -------------------------------------------------------------------------------
     def set_world_pose(self, position, orientation) -> None:

@@ -50,9 +50,9 @@ from dataclasses import dataclass
 import numpy as np
 import pybullet as p
 
+from harvest_bt.sim.grippers.weld import Pose, weld
 from harvest_bt.sim.world import SimWorld
 
-Pose = tuple[tuple[float, float, float], tuple[float, float, float, float]]
 
 
 @dataclass(frozen=True)
@@ -212,7 +212,7 @@ class ParallelJawModel:
         self.servo = JawServo(self.params)
         self.body = self._build(mounted_pose(world, mount, offset))
         self.jaw_links = (self.JAW_A, self.JAW_B)
-        self._mount = self._weld(mount, offset)
+        self._mount = weld(self.world.client, self.body, mount, offset)
         world.add_step_hook(self._on_step)
 
     # ---- construction -------------------------------------------------------------------------
@@ -262,17 +262,6 @@ class ParallelJawModel:
             p.setCollisionFilterPair(body, body, -1, link, 0, physicsClientId=cid)
         return body
 
-    def _weld(self, mount: tuple[int, int] | None, offset: Pose) -> int:
-        cid = self.world.client
-        if mount is None:
-            c = p.createConstraint(self.body, -1, -1, -1, p.JOINT_FIXED, [0, 0, 0], [0, 0, 0], offset[0],
-                                   childFrameOrientation=offset[1], physicsClientId=cid)
-        else:
-            body, link = mount
-            c = p.createConstraint(body, link, self.body, -1, p.JOINT_FIXED, [0, 0, 0], offset[0], [0, 0, 0],
-                                   parentFrameOrientation=offset[1], physicsClientId=cid)
-        p.changeConstraint(c, maxForce=2000.0, physicsClientId=cid)
-        return c
 
     # ---- motion -------------------------------------------------------------------------------
     def set_world_pose(self, position: tuple[float, float, float], orientation: tuple[float, float, float, float]) -> None:

@@ -39,9 +39,9 @@ import pybullet as p
 
 from harvest_bt.sim.grippers.parallel_jaw import mounted_pose
 from harvest_bt.sim.grippers.three_finger import SimStepper
+from harvest_bt.sim.grippers.weld import Pose, weld
 from harvest_bt.sim.world import SimWorld
 
-Pose = tuple[tuple[float, float, float], tuple[float, float, float, float]]
 
 
 @dataclass(frozen=True)
@@ -154,7 +154,7 @@ class SwingCutterModel:
         self._stroke_slide: int | None = None
         self._shown: tuple[int, float] | None = None
         self.body = self._build(mounted_pose(world, mount, offset))
-        self._mount = self._weld(mount, offset)
+        self._mount = weld(self.world.client, self.body, mount, offset)
         world.add_step_hook(self._on_step)
 
     # ---- construction -------------------------------------------------------------------------
@@ -186,17 +186,6 @@ class SwingCutterModel:
         self._show(body)
         return body
 
-    def _weld(self, mount: tuple[int, int] | None, offset: Pose) -> int:
-        cid = self.world.client
-        if mount is None:
-            c = p.createConstraint(self.body, -1, -1, -1, p.JOINT_FIXED, [0, 0, 0], [0, 0, 0], offset[0],
-                                   childFrameOrientation=offset[1], physicsClientId=cid)
-        else:
-            body, link = mount
-            c = p.createConstraint(body, link, self.body, -1, p.JOINT_FIXED, [0, 0, 0], offset[0], [0, 0, 0],
-                                   parentFrameOrientation=offset[1], physicsClientId=cid)
-        p.changeConstraint(c, maxForce=2000.0, physicsClientId=cid)
-        return c
 
     def set_world_pose(self, position: tuple[float, float, float], orientation: tuple[float, float, float, float]) -> None:
         p.changeConstraint(self._mount, jointChildPivot=list(position), jointChildFrameOrientation=list(orientation),

@@ -39,6 +39,7 @@ from dataclasses import dataclass
 import numpy as np
 import pybullet as p
 
+from harvest_bt.sim.grippers.weld import weld
 from harvest_bt.sim.world import SimWorld
 
 FINGER_ANGLES_DEG: tuple[float, float, float] = (0.0, 135.0, 225.0)
@@ -260,17 +261,10 @@ class ThreeFingerGripperModel:
         return body
 
     def _weld(self, mount: tuple[int, int] | None, offset: tuple) -> int:
-        cid = self.world.client
-        if mount is None:
-            c = p.createConstraint(self.body, -1, -1, -1, p.JOINT_FIXED, [0, 0, 0], [0, 0, 0], offset[0],
-                                   childFrameOrientation=offset[1], physicsClientId=cid)
-        else:
-            body, link = mount
-            c = p.createConstraint(body, link, self.body, -1, p.JOINT_FIXED, [0, 0, 0], offset[0], [0, 0, 0],
-                                   parentFrameOrientation=offset[1], physicsClientId=cid)
+        c = weld(self.world.client, self.body, mount, offset)
+        if mount is not None:  # the fingers never collide with the link they are welded to
             for own in range(-1, len(FINGER_ANGLES_DEG)):
-                p.setCollisionFilterPair(body, self.body, link, own, 0, physicsClientId=cid)
-        p.changeConstraint(c, maxForce=2000.0, physicsClientId=cid)
+                p.setCollisionFilterPair(mount[0], self.body, mount[1], own, 0, physicsClientId=self.world.client)
         return c
 
     # ---- motion -------------------------------------------------------------------------------
