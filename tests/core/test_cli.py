@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
-from pathlib import Path
+import zipfile
 
 import jsonschema
 import yaml
@@ -125,9 +125,12 @@ def test_unknown_tree_name_is_an_error():
     assert "no tree 'strawbery'" in done.stderr and "Traceback" not in done.stderr
 
 
-def test_trees_and_profiles_ship_as_package_data():
-    import harvest_bt.robots
-    import harvest_bt.trees
-
-    for package in (harvest_bt.trees, harvest_bt.robots):
-        assert Path(package.__file__).parent.is_dir()
+def test_the_wheel_ships_trees_profiles_and_scenarios_under_namespaced_names(tmp_path):
+    done = subprocess.run([sys.executable, "-m", "pip", "wheel", str(REPO), "--no-deps",
+                           "-q", "-w", str(tmp_path)], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    (wheel,) = tmp_path.glob("harvest_bt-*.whl")
+    names = zipfile.ZipFile(wheel).namelist()
+    assert {"harvest_bt/trees/strawberry.yaml", "harvest_bt/robots/sim_strawberry.yaml",
+            "harvest_bt/sim/scenarios/strawberry_standard.yaml", "harvest_bt/behaviours/detect/detect.py"} <= set(names)
+    assert {name.split("/")[0] for name in names} == {"harvest_bt", wheel.name.split("-py3")[0] + ".dist-info"}
