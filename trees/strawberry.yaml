@@ -29,7 +29,7 @@ subtrees:
                   - parallel:
                       - evaluate_criteria: {secure: "{secure}", force_ref: "{force_ref}",
                                             criterion: "{criterion}", reposition: "{reposition}",
-                                            f_ref: $force_ref, share_load_n: 1.0}   # see docs/strawberry.md
+                                            f_ref: $force_ref}
                       - fuzzy_regulate: {force_ref: "{force_ref}", secure: "{secure}", f_ref: $force_ref}
                     policy: all
                     name: grasp

@@ -67,8 +67,9 @@ class EvaluateCriteriaParams:
     """PPS row pitch along the finger: converts the offset rule's row distance into metres."""
     offset_estimate: Literal["centroid", "max_row"] = "centroid"
     """Offset move distance: the load's row centroid, or the paper's row of the largest force."""
-    uneven_distance_m: float = 0.006
-    """Length of the uneven-distribution move (the paper gives its direction only)."""
+    uneven_distance_m: float = 0.003
+    """Length of the uneven-distribution move (the paper gives its direction only): about the fruit's
+    offset when it fires at first contact in the standard scene (a longer move overshoots)."""
     finger_angles_deg: tuple[float, float, float] = FINGER_ANGLES_DEG
     """Fingers 1-3 about the tool z axis from tool +x."""
     min_force_n: float = 0.0
@@ -79,8 +80,9 @@ class EvaluateCriteriaParams:
     """eq. 2 over the finger loads divided by their centred-grasp shares (false: raw SF^k, the paper)."""
     share_min: float = 0.25
     """Load-share uneven check: fires when min n_k < share_min * max n_k (0: off, the paper)."""
-    share_load_n: float = 0.3
-    """The load-share check needs at least this total force on the most loaded finger (N)."""
+    share_load_n: float = 2.0
+    """The load-share check needs at least this total force on the most loaded finger (N): a fruit 1-2 mm
+    high is first pressed by finger 1 alone, onto its stem's tension, until the others touch."""
 
     def __post_init__(self) -> None:
         if self.t_crit <= 0 or self.f_crit <= 0 or self.frames < 1 or self.row_pitch_m <= 0:

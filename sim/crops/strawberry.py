@@ -7,13 +7,14 @@ displace the target). ALGORITHMS.md section 1 and issue 3 give the scenario fiel
 Model of one fruit (SI units; the scenario gives millimetres and grams):
 
 * the fruit is a sphere (diameter 25-35 mm, 15-25 g), red when ripe and white-green when not;
-* the peduncle (pedicel) of length ``pedicel_length_m`` is a light rigid rod (``pedicel_segments``
-  1; or a chain of that many rods) with ball joints (pybullet P2P constraints): the *anchor* at the
-  hanging point H (the end of the truss that comes over the gutter edge) and the *calyx joint* at
-  point a on the fruit. The fruit hangs from H as a double pendulum: that is the plant's compliance.
-  A stretched rigid rod cannot shorten, so fingers lifting the fruit by 1.5-3 mm swing it 4-6 mm
-  sideways (along the fingers, where eq. 1 sees it); two segments let the stem bow (4.6 mm instead
-  of 6.2 mm for 3 mm of lift) but are not calibrated yet;
+* the peduncle (pedicel) of length ``pedicel_length_m`` is a light rod on a ball joint at the hanging
+  point H (the end of the truss that comes over the gutter edge), its length on a prismatic joint, and
+  a ball joint (a pybullet P2P constraint, the *calyx joint*) at point a on the fruit: the fruit hangs
+  from H as a double pendulum, the plant's compliance. The rod is one reduced-coordinate multibody,
+  so the solver adds no sag (a chain of bodies tied by point constraints stretched by 24 mm under
+  14 N); its length is the stem's axial behaviour: a spring of ``stem_stiffness_n_m`` (E A / L) in
+  tension, and free to shorten when the fruit is lifted, as a slender stem buckles and bows (a rigid
+  rod could only shorten by swinging the fruit sideways, along the fingers, where eq. 1 sees it);
 * ``peduncle_tilt_deg``: the calyx joint sits that far off the fruit's axis, so at rest the fruit's
   axis is tilted from the peduncle by that angle (the stem meets the fruit at an angle);
 * detachment: the calyx joint's load ``|F|`` (``getConstraintState``) is read every physics step
@@ -84,6 +85,10 @@ SEPAL_TEAR_N = 20.0
 """Detaching at a load above this tears the sepal off (Table I sample 1)."""
 DAMAGE_FORCE_N = 10.0
 """Table II: grip force above which the fruit is damaged."""
+STEM_DAMPING_NS_M = 3.0
+"""Sets how fast the stem's spring pulls back (speed = k x / c); its force stays capped at k x."""
+WAKE_LOAD = 1.5
+"""A dormant fruit wakes once its stem carries this many times its weight (checked every sweep)."""
 
 
 def tension_strength(stem_diameter_mm: float) -> float:
@@ -146,11 +151,10 @@ class ModelParams:
     offset_ramp_s: float = 0.3
     sweep_steps: int = 24
     pedicel_mass_kg: float = 0.002
-    pedicel_segments: int = 1
-    """Rigid segments of the peduncle, ball-jointed (1: one rod, the calibrated model). 2 lets the stem
-    fold in its middle when the fruit is lifted, as a soft stem bows, instead of a rod that can only
-    shorten by swinging the fruit sideways; not the default yet: the detachment and damage calibration
-    (Table I technique A, the Fig. 10 rise) has not been redone for it (docs/strawberry.md)."""
+    stem_shortening: float = 0.6
+    """How far the stem can shorten by bowing, as a fraction of its length."""
+    stem_stiffness_n_m: float = 1000.0
+    """Axial stiffness of the peduncle, k = E A / L: E 16 MPa (green herbaceous stem), d 2 mm, L 50 mm."""
     damping: float = 0.6
     """Linear and angular damping of fruit and pedicel (air and plant)."""
     fruit_friction: float = 1.0
@@ -164,8 +168,10 @@ class Fruit:
     radius: float
     mass: float
     stem_diameter_mm: float
-    pedicel: int
-    anchor: int
+    stem: int
+    """The peduncle's multibody; its fixed base is the hanging point H."""
+    spring: int
+    """The stem's prismatic joint (its stretch)."""
     calyx: int | None
     hang_point: np.ndarray
     offset_local: np.ndarray
@@ -241,8 +247,10 @@ class StrawberryPlant:
             truth = fruit.truth
             if truth.lost or truth.deposited:
                 continue
+            if fruit.calyx is not None:
+                self._stretch_stem(fruit)       # every hanging fruit's stem, awake or not
             if not fruit.awake:
-                fruit.awake = is_near or (sweep and self._calyx_load(fruit) > 1.5 * fruit.mass * 9.81)
+                fruit.awake = is_near or (sweep and self._calyx_load(fruit) > WAKE_LOAD * fruit.mass * 9.81)
                 if not fruit.awake:
                     continue
             if frames is None:
@@ -286,7 +294,23 @@ class StrawberryPlant:
         if fruit.calyx is None:
             self._check_landing(fruit, centre)
         elif not any(np.linalg.norm(tcp - centre) < self.params.wake_radius_m for tcp, _ in frames):
-            fruit.awake = self._calyx_load(fruit) > 1.5 * fruit.mass * 9.81
+            fruit.awake = self._calyx_load(fruit) > WAKE_LOAD * fruit.mass * 9.81
+
+    def _stretch_stem(self, fruit: Fruit) -> None:
+        """The stem's axial behaviour on its prismatic joint (x < 0 stretched, x > 0 shortened).
+
+        Stretched, a spring: a motor back towards the rest length whose force is capped at k |x| (the
+        solver treats it implicitly, so it stays stable on a 2 g rod at 240 Hz, where an explicit force
+        -k x is not; under a steady load it settles where the load equals k |x|). Shortened, nothing:
+        a lifted fruit's stem buckles and bows instead of pushing the fruit away (a rigid rod could
+        only shorten by swinging it sideways, along the fingers).
+        """
+        cid, prm = self.world.client, self.params
+        x = p.getJointState(fruit.stem, fruit.spring, physicsClientId=cid)[0]
+        stretch = max(-x, 0.0)
+        p.setJointMotorControl2(fruit.stem, fruit.spring, p.VELOCITY_CONTROL,
+                                targetVelocity=stretch * prm.stem_stiffness_n_m / STEM_DAMPING_NS_M,
+                                force=prm.stem_stiffness_n_m * stretch, physicsClientId=cid)
 
     def _yield(self, fruit: Fruit, centre: np.ndarray, frames: list) -> None:
         """Move the hanging point H once an effector arrives (approach and lateral offsets)."""
@@ -303,8 +327,7 @@ class StrawberryPlant:
             return
         ramp = min(1.0, (now - fruit.offset_start) / self.params.offset_ramp_s)
         target = fruit.hang_point + ramp * fruit.offset_delta
-        p.changeConstraint(fruit.anchor, jointChildPivot=target.tolist(), maxForce=1e4,
-                           physicsClientId=self.world.client)
+        p.resetBasePositionAndOrientation(fruit.stem, target.tolist(), (0, 0, 0, 1), physicsClientId=self.world.client)
         fruit.anchor_point = target
         fruit.offset_done = ramp >= 1.0
 
@@ -417,10 +440,9 @@ def _add_fruit(world: SimWorld, plant: StrawberryPlant, fruit_id: int, x: float,
     lateral = draw(world, ranges["lateral_offset_mm"]) / 1000.0
     lateral_angle = float(world.rng.uniform(-math.pi, math.pi))
     stem_d = draw(world, ranges["stem_diameter_mm"])
-    length = lay.pedicel_length_m
     ox, oy, oz = lay.origin
     centre = np.array([x, oy - lay.overhang_m, oz - drop])
-    hang = centre + np.array([0.0, 0.0, radius + length])
+    hang = centre + np.array([0.0, 0.0, radius + lay.pedicel_length_m])
     # the fruit is turned so that its off-axis calyx point is straight above its centre (equilibrium)
     calyx_local = radius * np.array([math.sin(tilt) * math.cos(tilt_azimuth), math.sin(tilt) * math.sin(tilt_azimuth),
                                      math.cos(tilt)])
@@ -431,49 +453,59 @@ def _add_fruit(world: SimWorld, plant: StrawberryPlant, fruit_id: int, x: float,
     col = p.createCollisionShape(p.GEOM_SPHERE, radius=radius, physicsClientId=cid)
     vis = p.createVisualShape(p.GEOM_SPHERE, radius=radius, rgbaColor=rgba, physicsClientId=cid)
     body = p.createMultiBody(mass, col, vis, centre.tolist(), orn, physicsClientId=cid)
-    stem_r = stem_d / 2000.0
-    segments = max(1, int(prm.pedicel_segments))
-    seg_len = length / segments
-    ped_vis = p.createVisualShape(p.GEOM_CYLINDER, radius=stem_r, length=seg_len, rgbaColor=STEM_RGBA, physicsClientId=cid)
-    ped_col = p.createCollisionShape(p.GEOM_CYLINDER, radius=stem_r, height=seg_len, physicsClientId=cid)
-    # only the segment at the calyx has a collision shape (the planner's copy sees it, and excludes it with
-    # its fruit on the final approach); the others get the same rod's inertia without one
-    seg_mass = prm.pedicel_mass_kg / segments
-    rod_inertia = [seg_mass * (3 * stem_r ** 2 + seg_len ** 2) / 12.0] * 2 + [seg_mass * stem_r ** 2 / 2.0]
-    links = []
-    for k in range(segments):             # from the hanging point down to the calyx
-        centre_k = hang - [0.0, 0.0, (k + 0.5) * seg_len]
-        last = k == segments - 1
-        seg = p.createMultiBody(seg_mass, ped_col if last else -1, ped_vis, centre_k.tolist(), physicsClientId=cid)
-        if not last:
-            p.changeDynamics(seg, -1, localInertiaDiagonal=rod_inertia, physicsClientId=cid)
-        p.setCollisionFilterGroupMask(seg, -1, 0, 0, physicsClientId=cid)      # a soft stem: it pushes nothing
-        p.changeDynamics(seg, -1, linearDamping=prm.damping, angularDamping=prm.damping, lateralFriction=0.5,
-                         physicsClientId=cid)
-        links.append(seg)
+    stem, spring = _add_stem(world, hang, lay.pedicel_length_m, stem_d / 2000.0, prm)
+    calyx = p.createConstraint(stem, spring, body, -1, p.JOINT_POINT2POINT, [0, 0, 0],
+                               [0, 0, -lay.pedicel_length_m / 2], calyx_local.tolist(), physicsClientId=cid)
+    p.changeConstraint(calyx, maxForce=1e4, physicsClientId=cid)
     p.changeDynamics(body, -1, linearDamping=prm.damping, angularDamping=prm.damping, lateralFriction=prm.fruit_friction,
                      physicsClientId=cid)
-    pedicel = links[-1]
-    anchor = p.createConstraint(links[0], -1, -1, -1, p.JOINT_POINT2POINT, [0, 0, 0], [0, 0, seg_len / 2],
-                                hang.tolist(), physicsClientId=cid)
-    joints = [anchor]
-    for upper, lower in zip(links, links[1:]):
-        joints.append(p.createConstraint(upper, -1, lower, -1, p.JOINT_POINT2POINT, [0, 0, 0], [0, 0, -seg_len / 2],
-                                         [0, 0, seg_len / 2], physicsClientId=cid))
-    calyx = p.createConstraint(pedicel, -1, body, -1, p.JOINT_POINT2POINT, [0, 0, 0], [0, 0, -seg_len / 2],
-                               calyx_local.tolist(), physicsClientId=cid)
-    for c in (*joints, calyx):
-        p.changeConstraint(c, maxForce=1e4, physicsClientId=cid)
     truth = FruitTruth(fruit_id=fruit_id, body=body, crop="strawberry", ripe=ripe, extra={
         "rest_position": centre, "diameter_mm": 2000.0 * radius, "mass_g": 1000.0 * mass,
         "stem_diameter_mm": stem_d, "peduncle_tilt_deg": math.degrees(tilt),
         "approach_offset_mm": 1000.0 * approach, "lateral_offset_mm": 1000.0 * lateral,
         "tension_strength_n": tension_strength(stem_d)})
     world.fruits.append(truth)
-    plant.fruits.append(Fruit(truth=truth, radius=radius, mass=mass, stem_diameter_mm=stem_d, pedicel=pedicel,
-                              anchor=anchor, calyx=calyx, hang_point=hang, calyx_local=calyx_local,
+    plant.fruits.append(Fruit(truth=truth, radius=radius, mass=mass, stem_diameter_mm=stem_d, stem=stem, spring=spring,
+                              calyx=calyx, hang_point=hang, calyx_local=calyx_local,
                               anchor_point=hang.copy(),
                               offset_local=np.array([approach, lateral, lateral_angle])))
+
+
+def _add_stem(world: SimWorld, hang: np.ndarray, length: float, radius: float, prm: ModelParams) -> tuple[int, int]:
+    """The peduncle: a light rod hanging from ``hang`` on a ball joint, its length on a prismatic joint.
+
+    One multibody in reduced coordinates, its base fixed at H: link 0 a massless pivot on a ball joint
+    at H, link 1 the rod on a prismatic joint along the pivot's axis. The plant model drives that joint
+    as the stem's axial behaviour (``StrawberryPlant._stretch_stem``): elastic in tension, free to
+    shorten (a slender stem buckles and bows) when the fruit is lifted. Bodies tied by point
+    constraints instead sag by centimetres under a few newtons, as the solver pleases. The rod has a
+    collision shape for the planner's copy (which excludes it with its fruit on the final approach);
+    in the physics a soft stem pushes nothing. Returns (stem, the prismatic joint's index).
+    """
+    cid = world.client
+    middle = [0, 0, -length / 2]          # the rod hangs below its joint
+    vis = p.createVisualShape(p.GEOM_CYLINDER, radius=radius, length=length, rgbaColor=STEM_RGBA,
+                              visualFramePosition=middle, physicsClientId=cid)
+    col = p.createCollisionShape(p.GEOM_CYLINDER, radius=radius, height=length, collisionFramePosition=middle,
+                                 physicsClientId=cid)
+    mass = prm.pedicel_mass_kg
+    stem = p.createMultiBody(
+        0, -1, -1, hang.tolist(), linkMasses=[1e-4, mass], linkCollisionShapeIndices=[-1, col],
+        linkVisualShapeIndices=[-1, vis], linkPositions=[[0, 0, 0]] * 2, linkOrientations=[[0, 0, 0, 1]] * 2,
+        linkInertialFramePositions=[[0, 0, 0], middle], linkInertialFrameOrientations=[[0, 0, 0, 1]] * 2,
+        linkParentIndices=[0, 1], linkJointTypes=[p.JOINT_SPHERICAL, p.JOINT_PRISMATIC], linkJointAxis=[[0, 0, 1]] * 2,
+        physicsClientId=cid)
+    # a free ball joint: switch off the motor pybullet gives every joint
+    p.setJointMotorControlMultiDof(stem, 0, p.POSITION_CONTROL, targetPosition=[0, 0, 0, 1], targetVelocity=[0, 0, 0],
+                                   positionGain=0, velocityGain=0, force=[0, 0, 0], physicsClientId=cid)
+    rod_inertia = [mass * (3 * radius ** 2 + length ** 2) / 12.0] * 2 + [mass * radius ** 2 / 2.0]
+    p.changeDynamics(stem, 0, localInertiaDiagonal=[1e-9] * 3, physicsClientId=cid)
+    p.changeDynamics(stem, 1, localInertiaDiagonal=rod_inertia, lateralFriction=0.5,
+                     jointLowerLimit=-length, jointUpperLimit=prm.stem_shortening * length, physicsClientId=cid)
+    for link in (0, 1):
+        p.setCollisionFilterGroupMask(stem, link, 0, 0, physicsClientId=cid)
+    p.changeDynamics(stem, -1, linearDamping=prm.damping, angularDamping=prm.damping, physicsClientId=cid)
+    return stem, 1
 
 
 def build(world: SimWorld, scenario: Any) -> StrawberryPlant:

@@ -75,6 +75,38 @@ def test_technique_b_bend_then_pull_table1(stem_mm):
     assert detach["bend_deg"] > 70.0
 
 
+def _fruit_position(world, fruit):
+    return np.array(p.getBasePositionAndOrientation(fruit.truth.body, physicsClientId=world.client)[0])
+
+
+@pytest.mark.parametrize("load_n", [2.0, 6.0])
+def test_the_stem_stretches_by_load_over_its_stiffness(load_n):
+    """A steady pull below the detachment threshold: the fruit settles about ``load / k`` lower (no centimetres of solver sag)."""
+    world, plant, fruit = _one_fruit(2.17)
+    rest = _fruit_position(world, fruit)
+    for _ in range(480):
+        p.applyExternalForce(fruit.truth.body, -1, [0, 0, -load_n], _fruit_position(world, fruit).tolist(), p.WORLD_FRAME,
+                             physicsClientId=world.client)
+        world.step()
+    drop = rest[2] - _fruit_position(world, fruit)[2]
+    assert drop == pytest.approx(load_n / plant.params.stem_stiffness_n_m, rel=0.25)   # the motor settles a little long
+    assert fruit.truth.attached
+
+
+def test_a_lifted_fruit_rises_straight_up_as_its_stem_bows():
+    """Pushed up, the stem shortens freely (a slender stem buckles) instead of swinging the fruit sideways."""
+    world, plant, fruit = _one_fruit(2.17)
+    rest = _fruit_position(world, fruit)
+    for _ in range(120):
+        p.applyExternalForce(fruit.truth.body, -1, [0, 0, 2 * fruit.mass * 9.81], _fruit_position(world, fruit).tolist(), p.WORLD_FRAME,
+                             physicsClientId=world.client)
+        world.step()
+        if _fruit_position(world, fruit)[2] - rest[2] > 0.005:
+            break
+    moved = _fruit_position(world, fruit) - rest
+    assert moved[2] > 0.005 and np.linalg.norm(moved[:2]) < 0.0002, moved
+
+
 def test_threshold_model_limits():
     assert strawberry.detach_threshold(0.0, 2.17) == pytest.approx(13.94)
     assert strawberry.detach_threshold(math.pi / 2, 2.69) == pytest.approx(3.17)

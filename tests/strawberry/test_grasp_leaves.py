@@ -107,7 +107,8 @@ def test_an_uneven_fruit_fires_uneven_and_the_move_points_at_the_fruit():
         move = np.array(first["reposition"])
         cosine = np.dot(move[:2], offset[:2]) / np.linalg.norm(offset[:2]) / np.linalg.norm(move)
         assert move[2] == 0.0 and cosine > 0.5                          # towards the fruit, within 60 deg
-        assert trace.events("release")[0]["tick"] == first["tick"]      # released on the same tick
+        release = "sequence/attempts/sequence/selector/force_failure/sequence/release"
+        assert trace.first_tick(release, "RUNNING") == first["tick"]    # releasing from the same tick
     finally:
         robot.close()
 

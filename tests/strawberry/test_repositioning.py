@@ -1,6 +1,6 @@
-"""What made eq. 1 fire on every grasp in the mission (issue 5): a fruit lifted by fingers 2 and 3 swung
-along the fingers on a rigid peduncle, and a release too narrow for the move that followed left the
-fruit resting on the pads, which dragged it along. These tests pin the fixes down on the sim robot."""
+"""What made eq. 1 fire on every grasp in the mission (issue 5): a release too narrow for the move that
+followed left the fruit resting on the pads, which dragged it along. These tests pin the fix down on the
+sim robot (the stem's own model is tested in tests/sim/test_strawberry_crop.py)."""
 
 from __future__ import annotations
 
@@ -8,48 +8,10 @@ from types import SimpleNamespace
 
 import numpy as np
 
-from grasp_harness import fruit_position, robot_at_fruit, run_on, tcp_in_tool, wait_arm
+from grasp_harness import fruit_position, robot_at_fruit, run_on
 
 from harvest_bt.sim.backend import PybulletBackend
 from harvest_bt.sim.world import FruitTruth
-
-GRASP = """
-sequence:
-  - set: {key: target, value: {radius: %(radius)f}}
-  - preshape: {target: "{target}", gap_m: 0.0}
-  - parallel:
-      - evaluate_criteria: {secure: "{secure}", force_ref: "{force_ref}", criterion: "{criterion}",
-                            reposition: "{reposition}"}
-      - fuzzy_regulate: {force_ref: "{force_ref}", secure: "{secure}"}
-    policy: all
-"""
-
-
-def _swing_when_lifted(segments: int) -> tuple[float, list]:
-    """The tool 3 mm above the fruit's centre: fingers 2 and 3 (below) touch first and lift it."""
-    robot, fruit = robot_at_fruit(seed=2, model={"pedicel_segments": segments})
-    try:
-        robot.drivers["arm"].move_linear((1.0, 0.0, 0.0), 0.003, 0.02, frame="tool")     # tool x is up
-        wait_arm(robot)
-        before = tcp_in_tool(robot, fruit_position(robot, fruit))
-        assert before[0] < -0.0025                                      # the fruit hangs below the axis
-        trace = run_on(robot, GRASP % {"radius": fruit.radius}, 400)
-        after = tcp_in_tool(robot, fruit_position(robot, fruit))
-        assert abs(after[0]) < 0.001                                    # lifted onto the axis
-        return abs(after[2] - before[2]), [e["fired"] for e in trace.events("criteria")]
-    finally:
-        robot.close()
-
-
-def test_a_lifted_fruit_swings_less_along_the_fingers_on_a_two_segment_stem():
-    """A stretched rigid rod can only shorten by swinging the fruit sideways: lifting a fruit 3 mm swung
-    it 6.2 mm along the fingers (measured, one rod), which eq. 1 then saw; the jointed stem bows: 4.6 mm.
-    Still a swing: a low fruit is an offset grasp (see docs/strawberry.md)."""
-    rod, _ = _swing_when_lifted(1)
-    jointed, fired = _swing_when_lifted(2)
-    assert rod > 0.0055 and jointed < rod - 0.001, (rod, jointed)
-    assert fired[0] == "offset"
-
 
 def test_release_opens_wide_enough_for_the_lateral_move_that_follows():
     robot, fruit = robot_at_fruit(seed=2)
