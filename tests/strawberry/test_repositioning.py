@@ -13,6 +13,7 @@ from grasp_harness import fruit_position, robot_at_fruit, run_on
 from harvest_bt.sim.backend import PybulletBackend
 from harvest_bt.sim.world import FruitTruth
 
+
 def test_release_opens_wide_enough_for_the_lateral_move_that_follows():
     robot, fruit = robot_at_fruit(seed=2)
     try:
