@@ -78,10 +78,16 @@ def add_crate(client: int, position: tuple[float, float, float], size: tuple[flo
     return Crate(body, tuple(position), tuple(size), wall)
 
 
-def add_pedestal(client: int, top: tuple[float, float, float], half_width: float = 0.1) -> int | None:
-    """A square column from the floor up to ``top`` (where the arm's base stands); None at floor level."""
+def add_pedestal(client: int, top: tuple[float, float, float], radius: float = 0.075) -> int | None:
+    """A column from the floor up to ``top`` (where the arm's base stands); None at floor level.
+
+    Round and as wide as the UR5's base (149 mm): the upper arm's housing passes 81 mm from the base
+    axis when it points down past the column to the ground, which a wider mount would block.
+    """
     height = float(top[2])
     if height <= 1e-6:
         return None
-    halves = [[half_width, half_width, height / 2.0]]
-    return _boxes(client, halves, [[0, 0, 0]], PEDESTAL_RGBA, [top[0], top[1], height / 2.0])
+    collision = p.createCollisionShape(p.GEOM_CYLINDER, radius=radius, height=height, physicsClientId=client)
+    visual = p.createVisualShape(p.GEOM_CYLINDER, radius=radius, length=height, rgbaColor=PEDESTAL_RGBA,
+                                 physicsClientId=client)
+    return p.createMultiBody(0.0, collision, visual, [top[0], top[1], height / 2.0], physicsClientId=client)

@@ -58,7 +58,8 @@ subtrees:
           params: {force_ref: $force_ref, attempts: $attempts}
         - parallel:                      # keep the force regulated while the wrist bends the stem
             - fuzzy_regulate: {f_ref: $force_ref, finish_when_secure: false}
-            - twist_detach: {technique: B, axis: pitch, angle_deg: $detach_angle_deg, retract_m: $detach_retract_m}
+            - twist_detach: {technique: B, axis: pitch, other_axes: [yaw], angle_deg: $detach_angle_deg,
+                            retract_m: $detach_retract_m}   # yaw: bend sideways when pitch is blocked
           policy: one
           name: detach
         - deposit: {crop: strawberry, target: "{target}"}

@@ -16,6 +16,13 @@ the approach axis as it was before (``start``), or straight down (``down``). Tec
 rotation; its Table I meaning, pure tension along the stem, is ``retract_frame: down`` for a hanging
 fruit (retracting horizontally, ``tool``, swings the stem and bends it 25-35 deg in the sim).
 
+Before it rotates, the leaf follows the rotation through the arm's inverse kinematics in the planning
+copy of the world (``either_way``): when the forearm would swing into a neighbouring fruit and the
+opposite rotation is free, it bends the stem the other way (the calyx bends either way), or about
+``other_axes`` (yaw: sideways); when none is, it bends as far as the freest allows (at least
+``min_angle_deg``) or fails without moving. The ``detach_motion`` start event gives the axis and
+angle used.
+
 The leaf never reads the simulator: whether the stem broke is the world's ``detach`` event, not
 the leaf's business; the leaf checks only that the PPS still feels the fruit (F_eq, eq. 4).
 """
@@ -26,7 +33,9 @@ import math
 from dataclasses import dataclass
 from typing import Any, Literal
 
+import numpy as np
 from py_trees.common import Status
+from scipy.spatial.transform import Rotation
 
 from harvest_bt.behaviours.motion.arm_motion import DONE, MOVING, motion_outcome
 from harvest_bt.behaviours.grasp.tactile import FrameReader
@@ -59,10 +68,25 @@ class TwistDetachParams:
     """F_eq (N) below which the fruit has left the grip."""
     lost_frames: int = 3
     """Consecutive frames below ``hold_n`` that count as a lost grip (one noisy frame does not)."""
+    either_way: bool = True
+    """Rotate the other way when the planning copy shows the given rotation would hit something (a
+    neighbouring fruit under the swinging forearm): the stem bends at the calyx either way."""
+    other_axes: tuple[Literal["pitch", "roll", "yaw"], ...] = ()
+    """Further axes to try when neither way about ``axis`` is free: for a strawberry yaw (tool x) also
+    bends the stem, sideways instead of over the sepal; none for a twist, where only roll detaches."""
+    min_angle_deg: float = 30.0
+    """When neither full rotation is free, rotate as far as the freer way allows if that is at least
+    this much (a smaller bend leaves the stem close to pure tension); else fail without moving."""
+    check_step_deg: float = 5.0
+    """Rotation step at which that check solves the arm's configuration."""
+    held_radius_m: float = 0.03
+    """Bodies this close to the grasp centre (the held fruit and its stem) do not count in the check."""
 
     def __post_init__(self) -> None:
         if self.speed_deg_s <= 0 or self.retract_speed_m_s <= 0 or self.retract_m < 0 or self.lost_frames < 1:
             raise ValueError("speeds must be positive, retract_m not negative and lost_frames at least 1")
+        if self.check_step_deg <= 0 or self.held_radius_m < 0:
+            raise ValueError("check_step_deg must be positive and held_radius_m not negative")
 
 
 @register_leaf("twist_detach")
@@ -76,7 +100,8 @@ class TwistDetach(Leaf):
         RUNNING while the arm rotates or retracts.
         SUCCESS when the retraction completed with the fruit still in the grip (F_eq >= ``hold_n``).
         FAILURE with a reason: the grip was lost (F_eq below ``hold_n`` for ``lost_frames`` frames,
-            or at the end of the motion), or the arm could not rotate or retract.
+            or at the end of the motion), the arm could not rotate or retract, or no rotation of at
+            least ``min_angle_deg`` is free either way (then without moving).
         A halt stops the arm.
     """
 
@@ -94,16 +119,23 @@ class TwistDetach(Leaf):
         self._low = 0
         self.f_eq: float | None = None
         self._start_axis = self.arm.tool_pose()[:3, 2].copy()
-        self.emit("detach_motion", technique=prm.technique, axis=prm.axis, angle_deg=prm.angle_deg,
+        rotate = prm.technique == "B" and prm.angle_deg != 0.0
+        rotation = self._free_rotation() if rotate else (prm.axis, 0.0)
+        self._blocked = rotation is None
+        axis, angle = rotation if rotation is not None else (prm.axis, None)
+        self.emit("detach_motion", technique=prm.technique, axis=axis, angle_deg=angle,
                   retract_m=prm.retract_m, phase="start")
-        if prm.technique == "B" and prm.angle_deg != 0.0:
+        if self._blocked:
             self.phase = "rotate"
-            self._motion = self.arm.rotate_tool(AXES[prm.axis], math.radians(prm.angle_deg),
-                                                math.radians(prm.speed_deg_s))
+        elif rotate:
+            self.phase = "rotate"
+            self._motion = self.arm.rotate_tool(AXES[axis], math.radians(angle), math.radians(prm.speed_deg_s))
         else:
             self._retract()
 
     def update(self) -> Status:
+        if self._blocked:
+            return self._failed(f"no free wrist rotation of at least {self.params.min_angle_deg:g} deg either way")
         lost = self._grip_lost()
         if lost:
             return self._failed(lost)
@@ -127,6 +159,69 @@ class TwistDetach(Leaf):
         self._motion = None
 
     # -- small steps ---------------------------------------------------------------------------
+    def _free_rotation(self) -> tuple[str, float] | None:
+        """The rotation to make, (axis, deg): ``angle_deg`` about ``axis`` if it is free in the planning
+        copy, else the first free one of its opposite (``either_way``) and the ``other_axes``, else as
+        far as the freest of them goes, less one check step; None when that is under ``min_angle_deg``
+        (the leaf then fails rather than hit a neighbour)."""
+        prm = self.params
+        signs = (1.0, -1.0) if prm.either_way else (1.0,)
+        reach = {}
+        for axis in (prm.axis, *prm.other_axes):
+            for sign in signs:
+                reach[axis, sign] = self._free_extent(axis, sign * prm.angle_deg)
+                if reach[axis, sign] >= abs(prm.angle_deg):
+                    return axis, sign * prm.angle_deg
+        (axis, sign), extent = max(reach.items(), key=lambda item: item[1])
+        partial = extent - prm.check_step_deg
+        return (axis, sign * math.copysign(partial, prm.angle_deg)) if partial >= prm.min_angle_deg else None
+
+    def _free_extent(self, axis_name: str, angle_deg: float) -> float:
+        """How far (deg) the rotation by ``angle_deg`` about ``axis_name`` goes clear of everything but
+        the held fruit with the retraction after it clear too, following the arm's configuration
+        through its inverse kinematics step by step (the arm itself included: a wrist folded onto the
+        forearm would leave the next plan nowhere to start)."""
+        prm, arm = self.params, self.arm
+        checker = arm.collision_world()
+        q = arm.joint_positions()
+        start = arm.tool_pose()
+        held = tuple(checker.bodies_near(start[:3, 3], prm.held_radius_m))
+        steps = max(1, math.ceil(abs(angle_deg) / prm.check_step_deg))
+        axis = np.asarray(AXES[axis_name])
+        best = 0.0
+        for k in range(1, steps + 1):
+            pose = start.copy()
+            pose[:3, :3] = start[:3, :3] @ Rotation.from_rotvec(axis * math.radians(angle_deg) * k / steps).as_matrix()
+            q = self._follow(q, pose, checker, held)
+            if q is None:
+                break
+            if self._retract_clear(q, pose, checker, held):
+                best = abs(angle_deg) * k / steps
+        return best
+
+    def _follow(self, q: np.ndarray, pose: np.ndarray, checker: Any, held: tuple) -> np.ndarray | None:
+        """The IK solution of ``pose`` nearest ``q`` if it is close (no flip) and clear, else None."""
+        nearest = min(self.arm.ik(pose, seed=q), key=lambda sol: float(np.max(np.abs(sol - q))), default=None)
+        if nearest is None or np.max(np.abs(nearest - q)) > 0.5 or not checker.is_valid(nearest, held):
+            return None
+        return nearest
+
+    def _retract_clear(self, q: np.ndarray, pose: np.ndarray, checker: Any, held: tuple) -> bool:
+        """Is the retraction from ``pose`` (after a rotation) clear, checked at 1 cm steps?"""
+        prm = self.params
+        if prm.retract_frame == "tool":
+            direction = -pose[:3, 2]
+        else:
+            direction = -self._start_axis if prm.retract_frame == "start" else np.array([0.0, 0.0, -1.0])
+        steps = max(1, math.ceil(prm.retract_m / 0.01))
+        for k in range(1, steps + 1):
+            target = pose.copy()
+            target[:3, 3] = pose[:3, 3] + direction * prm.retract_m * k / steps
+            q = self._follow(q, target, checker, held)
+            if q is None:
+                return False
+        return True
+
     def _retract(self) -> None:
         self.phase = "retract"
         prm = self.params

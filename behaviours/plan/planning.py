@@ -23,6 +23,10 @@ from harvest_bt.behaviours.plan.joint_planner import (FailureReason, JobState, P
                                                       planner_class, within_bounds, wrap_into_bounds)
 from harvest_bt.leaf import Leaf
 
+WALL_BACKSTOP = 10.0
+"""The planner's wall-clock limit, in multiples of ``time_limit_s``: a solve that never reaches its
+check budget (OMPL waiting for a valid goal, say) ends there instead of blocking the tick."""
+
 
 @dataclass(frozen=True)
 class PlanningParams:
@@ -58,7 +62,10 @@ def planning_bounds(arm: Any, start: np.ndarray, window: float,
     for goal in goals:
         wrapped = np.array(wrap_into_bounds(goal, lower, upper, near=start))
         if not within_bounds(wrapped, lower, upper):
-            lower, upper = np.minimum(lower, goal), np.maximum(upper, goal)
+            wrapped = np.asarray(goal, dtype=float)
+        # hold the goal exactly: a goal a rounding error outside OMPL's bounds is an 'Invalid goal'
+        # for the planner, which then waits for a valid one until its time runs out
+        lower, upper = np.minimum(lower, wrapped), np.maximum(upper, wrapped)
     return lower.tolist(), upper.tolist()
 
 
@@ -77,8 +84,10 @@ class PlanningLeaf(Leaf):
         start = np.clip(self.arm.joint_positions(), self.arm.lower_limits, self.arm.upper_limits)
         seed = params.seed if params.seed is not None else self.ctx.seed * 1000 + self._plans
         self._plans += 1
-        settings = PlannerSettings(planner=params.planner, time_limit=3600.0, resolution=params.resolution_rad,
-                                   simplify=params.simplify, seed=seed)
+        # The limit that counts is time_limit_s on the runtime's clock (poll_plan); the planner's own
+        # wall-clock limit is only a backstop for a solve that stops making validity checks.
+        settings = PlannerSettings(planner=params.planner, time_limit=WALL_BACKSTOP * params.time_limit_s,
+                                   resolution=params.resolution_rad, simplify=params.simplify, seed=seed)
         self._params = params
         self._plan_started = self.now
         self._timed_out = False

@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import math
+from types import SimpleNamespace
 
+import numpy as np
 import pytest
 
 from harvest_bt.behaviours.plan.joint_planner import (
@@ -19,6 +21,7 @@ from harvest_bt.behaviours.plan.joint_planner import (
     plan,
     wrap_into_bounds,
 )
+from harvest_bt.behaviours.plan.planning import planning_bounds
 from plan_worlds import (
     BOUNDS_2D,
     BOUNDS_6D,
@@ -278,3 +281,15 @@ def test_interleaved_jobs_do_not_disturb_each_other():
         job_b.step(0.001)
     assert job_a.result().path == solo_a.path and job_b.result().path == solo_b.path
     assert job_a.result().slices > 1 or job_b.result().slices > 1
+
+
+def test_planning_bounds_hold_a_goal_a_rounding_error_outside_the_window():
+    """A window of +-pi about a start of pi/2 ends at -1.57079632679489, a hair above a home joint at -pi/2:
+    OMPL would call that goal invalid and wait for a valid one until its time ran out."""
+    arm = SimpleNamespace(lower_limits=[-2 * math.pi] * 6, upper_limits=[2 * math.pi] * 6)
+    start = [0.0, 0.0, 0.0, 0.0, 1.5707963267949014, 0.0]
+    home = [0.0, 0.0, 0.0, 0.0, -math.pi / 2, 0.0]
+    lower, upper = planning_bounds(arm, np.array(start), math.pi, [np.array(home)])
+    assert lower[4] <= -math.pi / 2 <= upper[4]
+    result = plan(start, [home], (lower, upper), lambda q: True, PlannerSettings(time_limit=1.0, seed=1))
+    assert result.ok, result.reason

@@ -4,7 +4,9 @@ on the fruit by the harness (ground truth, as the paper's operator guides the gr
 from __future__ import annotations
 
 import numpy as np
+import pybullet as p
 import pytest
+from scipy.spatial.transform import Rotation
 
 from grasp_harness import PROFILE, fruit_position, robot_at_fruit, run_on, tcp_in_tool
 
@@ -148,6 +150,56 @@ def test_twist_detach_technique_b_needs_a_quarter_of_the_pull_of_technique_a(twi
         robot.close()
 
 
+def _block(robot, position):
+    """A 4 cm box at ``position`` in the planning copy only (what the leaf checks; the arm never meets it)."""
+    cid = robot.drivers["arm"].collision_world().client
+    shape = p.createCollisionShape(p.GEOM_BOX, halfExtents=[0.02] * 3, physicsClientId=cid)
+    p.createMultiBody(0.0, shape, -1, list(position), physicsClientId=cid)
+
+
+def _wrist_after(robot, axis, angle_deg):
+    """Where the wrist (10 cm behind the grasp centre) would be after rotating the tool about its ``axis``."""
+    pose = robot.drivers["arm"].tool_pose()
+    turned = pose[:3, :3] @ Rotation.from_rotvec(np.asarray(axis) * np.radians(angle_deg)).as_matrix()
+    return pose[:3, 3] - 0.10 * turned[:, 2]
+
+
+@pytest.mark.parametrize("blocked, options, used", [
+    ([], "other_axes: [yaw]", ("pitch", 60.0)),                   # free: the given bend
+    ([60], "other_axes: [yaw]", ("yaw", -60.0)),                  # -60 pitch is free to 35 deg only here
+    ([60], "other_axes: []", ("pitch", -30.0)),                   # as far as it is free, less a 5 deg step
+])
+def test_twist_detach_bends_the_way_that_is_free(blocked, options, used):
+    robot, fruit = robot_at_fruit(seed=4, disturbances={"stem_diameter_mm": [2.17, 2.17],
+                                                        "peduncle_tilt_deg": [0, 0]})
+    try:
+        for angle in blocked:
+            _block(robot, _wrist_after(robot, (0, 1, 0), angle))
+        trace = run_on(robot, TWIST % {"radius": fruit.radius,
+                                       "twist": f"technique: B, angle_deg: 60, {options}"}, 700)
+        start = trace.events("detach_motion")[0]
+        assert (start["axis"], start["angle_deg"]) == used
+        assert trace.status == "SUCCESS", trace.result
+        assert not fruit.truth.damaged
+    finally:
+        robot.close()
+
+
+def test_twist_detach_fails_without_moving_when_no_bend_is_free():
+    robot, fruit = robot_at_fruit(seed=4)
+    try:
+        for angle in (10, -10):
+            _block(robot, _wrist_after(robot, (0, 1, 0), angle))
+        before = robot.drivers["arm"].joint_positions()
+        trace = run_on(robot, TWIST % {"radius": fruit.radius, "twist": "technique: B, angle_deg: 60"}, 700)
+        assert trace.status == "FAILURE"
+        assert "no free wrist rotation of at least 30 deg either way" in trace.result["reason"]
+        assert trace.events("detach_motion")[0]["angle_deg"] is None
+        assert np.max(np.abs(robot.drivers["arm"].joint_positions() - before)) < 0.01   # it never rotated
+    finally:
+        robot.close()
+
+
 def test_twist_detach_fails_with_a_reason_when_nothing_is_held():
     robot, fruit = robot_at_fruit(seed=4)
     try:
@@ -173,23 +225,21 @@ def test_leaves_fail_clearly_on_bad_inputs():
 
 
 def test_preshape_counts_contact_only_near_the_target_so_the_start_up_transient_does_not_stop_it():
-    """A fresh robot's gripper settles for 0.2 s with tens of newtons on the PPS: a pre-close started at
-    t = 0 (the mission's, beside the arm's first move) stopped at step 4 on it; with ``reach_m`` it runs on."""
+    """A fresh robot's gripper settles in its first steps with a large reading on the PPS (991 N on
+    finger 1 in the first frame here; it lasted 0.2 s before the stem model changed): a pre-close
+    started at t = 0 (the mission's, beside the arm's first move) once stopped on it at step 4. With
+    ``reach_m`` contact counts only near the target's surface, so it runs to its width."""
     tree = """
 sequence:
   - set: {key: target, value: {radius: 0.013}}
-  - preshape: {target: "{target}", gap_m: 0.004, reach_m: %s}
+  - preshape: {target: "{target}", gap_m: 0.004, reach_m: 0.01}
 """
-    stops = {}
-    for reach in (0.01, 0.0):
-        robot = Robot(load_profile(PROFILE), "strawberry_standard", 3, {})
-        try:
-            (event,) = run_on(robot, tree % reach, 200).events("preshape")
-            stops[reach] = event
-        finally:
-            robot.close()
-    assert not stops[0.01]["contact"] and stops[0.01]["stopped_at"] == stops[0.01]["to_steps"]
-    assert stops[0.0]["contact"] and stops[0.0]["stopped_at"] < 200          # the old behaviour
+    robot = Robot(load_profile(PROFILE), "strawberry_standard", 3, {})
+    try:
+        (event,) = run_on(robot, tree, 200).events("preshape")
+    finally:
+        robot.close()
+    assert not event["contact"] and event["stopped_at"] == event["to_steps"]
 
 
 def test_regulating_an_empty_gripper_fails_instead_of_running_for_ever():
