@@ -47,8 +47,12 @@ JOINT_NAMES = (
 LINK_NAMES = ("shoulder_link", "upper_arm_link", "forearm_link", "wrist_1_link", "wrist_2_link", "wrist_3_link")
 LINK_MASSES = (3.7, 8.393, 2.275, 1.219, 1.219, 0.1879)
 BASE_MASS = 4.0
-LOWER = np.full(6, -2.0 * math.pi)
-UPPER = np.full(6, 2.0 * math.pi)
+JOINT_RANGE = np.array([2.0, 2.0, 1.0, 2.0, 2.0, 2.0]) * math.pi
+"""+-2 pi on every joint but the elbow, +-pi there (as Universal Robots' description gives it): the
+forearm folds onto the upper arm at +-pi, so an elbow 'a whole turn away' is on the other side of
+that wall and a planner must not be handed it as the same configuration."""
+LOWER = -JOINT_RANGE
+UPPER = JOINT_RANGE.copy()
 MAX_SPEED = np.full(6, math.pi)  # 180 deg/s
 MAX_TORQUE = np.array([150.0, 150.0, 150.0, 28.0, 28.0, 28.0])
 

@@ -112,7 +112,8 @@ def test_urdf_declares_the_ur5_limits_and_masses(placed):
     for j in body.joints:
         info = p.getJointInfo(body.body, j, physicsClientId=client)
         assert info[1].decode() == ur5.JOINT_NAMES[j]
-        assert (info[8], info[9]) == pytest.approx((-2 * math.pi, 2 * math.pi))
+        reach = math.pi if ur5.JOINT_NAMES[j] == "elbow_joint" else 2 * math.pi    # the forearm folds at +-pi
+        assert (info[8], info[9]) == pytest.approx((-reach, reach))
         assert info[11] == pytest.approx(math.pi)  # 180 deg/s
         assert info[10] == pytest.approx(150.0 if j < 3 else 28.0)
     masses = [p.getDynamicsInfo(body.body, link, physicsClientId=client)[0] for link in range(6)]
