@@ -47,7 +47,8 @@ subtrees:
              detach_angle_deg: 60.0, detach_retract_m: 0.05}
     root:
       sequence:
-        - plan_approach: {target: "{target}", standoff_m: $standoff_m, trajectory: "{approach_path}"}
+        - plan_approach: {target: "{target}", standoff_m: $standoff_m, trajectory: "{approach_path}",
+                          yaw_options_deg: [0, 20, -20]}   # turned to pass a neighbouring fruit
         - parallel:                      # the fingers pre-close while the arm moves to the pre-grasp pose
             - move_to: {trajectory: "{approach_path}"}
             - preshape: {target: "{target}", gap_m: $preshape_gap_m}

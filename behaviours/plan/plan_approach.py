@@ -31,11 +31,16 @@ class PlanApproachParams(PlanningParams):
     target_margin_m: float = 0.01
     """Obstacles this close to the fruit's surface (its own peduncle, the fruit) may be touched on the
     final approach, and only there."""
+    yaw_options_deg: tuple[float, ...] = (0.0,)
+    """Turns of a horizontal approach about the vertical, tried in this order until one has a free
+    pre-grasp configuration and straight approach (``[0, 20, -20]``: past a neighbouring fruit)."""
 
     def __post_init__(self) -> None:
         super().__post_init__()
         if self.standoff_m <= 0 or self.segment_steps < 1 or self.target_margin_m < 0:
             raise ValueError("standoff_m and segment_steps must be positive, target_margin_m not negative")
+        if not self.yaw_options_deg:
+            raise ValueError("yaw_options_deg needs at least one direction")
 
 
 @register_leaf("plan_approach")
@@ -80,30 +85,34 @@ class PlanApproach(PlanningLeaf):
             self.emit("plan", purpose="approach", reason=self._failure, detail="the arm touches an obstacle now")
             return
         position = np.asarray(target["position"], dtype=float)
-        grasp = facing(position, self._direction(position))
-        goals = self.arm.ik(backed_off(grasp, self.params.standoff_m))
-        if not goals:
-            self._failure = FailureReason.IK_UNREACHABLE.value
-            self.emit("plan", purpose="approach", reason=self._failure, detail="no IK solution of the pre-grasp pose")
-            return
         radius = float(target.get("radius", 0.015))
         target_bodies = tuple(checker.bodies_near(position, radius + self.params.target_margin_m))
         self._line_failure = FailureReason.GOAL_IN_COLLISION.value
         self._line_detail = "every pre-grasp configuration collides"
-        grasps = self.arm.ik(grasp)
-        free = [q for q in goals if checker.is_valid(q) and self._line_free(q, grasps, checker, target_bodies)]
-        if not free:
-            self._failure = self._line_failure
-            self.emit("plan", purpose="approach", reason=self._failure, detail=self._line_detail)
-            return
-        self.start_plan(free, self.params)
+        reached = False
+        for yaw in self._directions():
+            grasp = facing(position, self._direction(position, yaw))
+            goals = self.arm.ik(backed_off(grasp, self.params.standoff_m))
+            reached = reached or bool(goals)
+            free = [q for q in goals if checker.is_valid(q) and self._line_free(q, grasp, checker, target_bodies)]
+            if free:
+                self.start_plan(free, self.params)
+                return
+        self._failure = self._line_failure if reached else FailureReason.IK_UNREACHABLE.value
+        detail = self._line_detail if reached else "no IK solution of the pre-grasp pose"
+        self.emit("plan", purpose="approach", reason=self._failure, detail=detail)
 
-    def _direction(self, position: np.ndarray) -> np.ndarray:
+    def _directions(self) -> tuple[float, ...]:
+        return self.params.yaw_options_deg if self.params.approach == "horizontal" else (0.0,)
+
+    def _direction(self, position: np.ndarray, yaw_deg: float = 0.0) -> np.ndarray:
         if self.params.approach == "from_below":
             return np.array([0.0, 0.0, 1.0])
-        return horizontal_from(self.arm.base[:3, 3], position)
+        x, y, z = horizontal_from(self.arm.base[:3, 3], position)
+        c, s = np.cos(np.radians(yaw_deg)), np.sin(np.radians(yaw_deg))
+        return np.array([c * x - s * y, s * x + c * y, z])
 
-    def _line_free(self, q_pre: np.ndarray, grasps: list[np.ndarray], checker: Any, target_bodies: tuple) -> bool:
+    def _line_free(self, q_pre: np.ndarray, grasp: np.ndarray, checker: Any, target_bodies: tuple) -> bool:
         """Can the tool go straight from this pre-grasp configuration to the grasp pose?
 
         The grasp configuration is the IK solution of the grasp pose nearest this one (the same arm
@@ -111,7 +120,8 @@ class PlanApproach(PlanningLeaf):
         over a few centimetres it stays within millimetres of the tool's straight line, which the
         arm then follows exactly.
         """
-        near = min(grasps, key=lambda q: float(np.max(np.abs(q - q_pre))), default=None)
+        # seeded with q_pre, so that joints with a whole turn of range come out on q_pre's side of it
+        near = min(self.arm.ik(grasp, seed=q_pre), key=lambda q: float(np.max(np.abs(q - q_pre))), default=None)
         if near is None or np.max(np.abs(near - q_pre)) > 1.0:  # no solution, or the arm would flip
             self._line_failure = FailureReason.IK_UNREACHABLE.value
             self._line_detail = "the straight approach leaves the workspace"

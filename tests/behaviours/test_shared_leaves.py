@@ -135,6 +135,22 @@ def test_plan_approach_failure_reasons(case, expected):
     assert trace.result["reason"] == f"sequence/plan_approach failed: {expected}"
 
 
+@pytest.mark.parametrize("yaws, expected", [("[0]", "goal in collision"), ("[0, 45, -45]", None)])
+def test_plan_approach_turns_the_approach_past_a_box_on_the_straight_one(yaws, expected):
+    """A box at the horizontal pre-grasp pose: with turned approaches allowed, one 45 deg off is planned."""
+    def box_at_the_pre_grasp_pose(robot):
+        arm = robot.drivers["arm"]
+        target = np.array([0.32, 0.5, 0.85])
+        pre = backed_off(facing(target, horizontal_from(arm.base[:3, 3], target)), 0.08)
+        _body(robot, pre[:3, 3], (0.01, 0.01, 0.01))
+
+    tree = GIVEN_TARGET.replace('trajectory: "{path}"}', f'trajectory: "{{path}}", yaw_options_deg: {yaws}}}')
+    trace = run_tree(tree, setup_robot=box_at_the_pre_grasp_pose)
+    plan = trace.events("plan")[-1]
+    assert plan.get("reason") == expected
+    assert trace.status == ("FAILURE" if expected else "SUCCESS")
+
+
 def test_plans_are_deterministic_for_a_seed():
     first, second = run_tree(PLAN, seed=4), run_tree(PLAN, seed=4)
     assert first.records[1:] == second.records[1:]  # the header names each run's temporary file
