@@ -7,7 +7,7 @@ robot: sim_strawberry
 scenario: strawberry_standard
 params:
   force_ref: 6.0            # F_ref of Algorithm 1 (N)
-  grasp_attempts: 4         # grasps per fruit: the first, then at most 3 repositions
+  grasp_attempts: 6         # grasps per fruit: the first, then at most 5 repositions
   standoff_m: 0.08          # pre-grasp distance from the fruit's centre
   approach_speed_m_s: 0.08
   preshape_gap_m: 0.004     # the fingers close to this gap around the fruit on the way
