@@ -25,8 +25,9 @@ alternatives were tried and rejected: a pure sensor latency (0.08-0.16 s) with a
 chatters at the Nyquist rate.
 
 * steps_to_closure 9000 (28 mm stroke per pad: 3.1 um per step)
-* max_step_rate 1000 steps/s; control acceleration 100 steps/s^2 (travel acceleration 4000 for
-  absolute moves, which the force loop never uses)
+* max_step_rate 1000 steps/s; control acceleration 110 steps/s^2 (travel acceleration 4000 for
+  absolute moves, which the force loop never uses); it was 100 until the peduncle became an elastic
+  multibody, which moved the 30 mm rise from 2.00 to 2.04 s (110: 1.92 s, 6.6 %, median of seeds 1-5)
 * foam contactStiffness 1500 N/m per contact point, contactDamping 60 N s/m, friction 1.0
 * PPS 25 Hz, noise 0.01 N per taxel, spread 4 mm, no latency
 
@@ -36,9 +37,9 @@ crossing):
 =========  =======  ============  ===========  ========
 fruit      rise     overshoot     max F_eq     secure
 =========  =======  ============  ===========  ========
-25 mm      2.44 s   5.2 %         6.31 N       2.7 s
-30 mm      2.00 s   7.2 %         6.43 N       3.7 s
-35 mm      1.96 s   5.8 %         6.35 N       3.5 s
+25 mm      2.32 s   4.6 %         6.28 N       3.7 s
+30 mm      1.92 s   8.6 %         6.52 N       3.6 s
+35 mm      1.68 s   9.0 %         6.54 N       3.4 s
 =========  =======  ============  ===========  ========
 
 Paper: 2 s, 10 %, 6.45 N mean max. No run reached 7 N; none damaged the fruit (10 N). The same
