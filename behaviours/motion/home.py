@@ -16,6 +16,9 @@ from harvest_bt.registry import register_leaf
 class HomeParams(PlanningParams):
     tolerance_rad: float = 0.01
     """Already this close to home (every joint): nothing to do."""
+    holding: bool = False
+    """The gripper holds a fruit: leave what is within 3 cm of the tool out of the planning world
+    (else nothing is left out: after a give-up the fruit just let go is an obstacle to sweep round)."""
 
 
 @register_leaf("home")
@@ -35,7 +38,8 @@ class Home(PlannedMove):
     def initialise(self) -> None:
         self._at_home = bool(np.max(np.abs(self.arm.joint_positions() - self.arm.home)) <= self.params.tolerance_rad)
         if not self._at_home:
-            held = self.arm.collision_world().bodies_near(self.arm.tool_pose()[:3, 3], 0.03)
+            tool = self.arm.tool_pose()[:3, 3]
+            held = self.arm.collision_world().bodies_near(tool, 0.03) if self.params.holding else ()
             self.begin_move([self.arm.home], self.params, "home", ignore=tuple(held))
 
     def update(self) -> Status:
