@@ -244,11 +244,10 @@ class StrawberryPlant:
         sweep = world.steps % self.params.sweep_steps == 0
         frames = None                   # built only when a fruit is awake
         for fruit, is_near in zip(self.fruits, near):
+            self._stretch_stem(fruit)           # every stem, awake or not, and after its fruit is picked
             truth = fruit.truth
             if truth.lost or truth.deposited:
                 continue
-            if fruit.calyx is not None:
-                self._stretch_stem(fruit)       # every hanging fruit's stem, awake or not
             if not fruit.awake:
                 fruit.awake = is_near or (sweep and self._calyx_load(fruit) > WAKE_LOAD * fruit.mass * 9.81)
                 if not fruit.awake:
