@@ -5,7 +5,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 from harvest_bt.sim.world import SimWorld
@@ -33,3 +33,27 @@ def disturbance_ranges(disturbances: Any, defaults: dict[str, tuple[float, float
         if value is not None:
             ranges[key] = (float(value[0]), float(value[1])) if isinstance(value, (list, tuple)) else (float(value),) * 2
     return ranges
+
+
+def grasp_centre(pos: Sequence[float], matrix: Sequence[float], tcp_local: Any) -> tuple[float, float, float]:
+    """A watched link's grasp centre in the world, from its position, pybullet's row-major rotation
+    9-tuple and the centre in the link frame, in plain floats (a per-step test: numpy's per-call
+    overhead costs more than the sums; they are the arrays' sums up to the last bit of rounding)."""
+    lx, ly, lz = tcp_local.tolist()
+    m = matrix
+    return (pos[0] + (m[0] * lx + m[1] * ly + m[2] * lz), pos[1] + (m[3] * lx + m[4] * ly + m[5] * lz),
+            pos[2] + (m[6] * lx + m[7] * ly + m[8] * lz))
+
+
+def points_near(points: Sequence[tuple[float, float, float]], centres: Sequence[tuple[float, float, float]],
+                radius: float) -> list[bool]:
+    """Per point: is any of ``centres`` within ``radius`` of it? Plain floats, as ``grasp_centre``;
+    only a point exactly on the sphere could come out differently from the array test."""
+    near = [False] * len(points)
+    r2 = radius ** 2
+    for tx, ty, tz in centres:
+        for i, (rx, ry, rz) in enumerate(points):
+            dx, dy, dz = rx - tx, ry - ty, rz - tz
+            if dx * dx + dy * dy + dz * dz < r2:
+                near[i] = True
+    return near

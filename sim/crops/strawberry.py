@@ -66,7 +66,7 @@ import numpy as np
 import pybullet as p
 
 from harvest_bt.sim import props
-from harvest_bt.sim.crops.common import disturbance_ranges, draw, field_of
+from harvest_bt.sim.crops.common import disturbance_ranges, draw, field_of, grasp_centre, points_near
 from harvest_bt.sim.world import FruitTruth, SimWorld
 from harvest_bt.typecheck import dataclass_from_mapping
 
@@ -257,26 +257,11 @@ class StrawberryPlant:
             self._update(fruit, frames)
 
     def _near_effector(self, poses: list) -> list[bool]:
-        """Per fruit: is a watched grasp centre within the wake radius of its rest position?
-
-        Plain Python floats (a few fruits, one or two effectors: cheaper than numpy's per-call
-        overhead); the grasp centre and the squared distances are the same sums as the arrays', up to
-        the last bit of rounding, so a fruit exactly on the wake sphere is the only one that could differ.
-        """
+        """Per fruit: is a watched grasp centre within the wake radius of its rest position? (plain floats)"""
         if self._rest is None or len(self._rest) != len(self.fruits):
             self._rest = [tuple(float(v) for v in f.truth.extra["rest_position"]) for f in self.fruits]
-        near = [False] * len(self.fruits)
-        r2 = self.params.wake_radius_m ** 2
-        for w, (pos, m) in zip(self.watched, poses):
-            lx, ly, lz = w.tcp_local.tolist()
-            tx = pos[0] + (m[0] * lx + m[1] * ly + m[2] * lz)
-            ty = pos[1] + (m[3] * lx + m[4] * ly + m[5] * lz)
-            tz = pos[2] + (m[6] * lx + m[7] * ly + m[8] * lz)
-            for i, (rx, ry, rz) in enumerate(self._rest):
-                dx, dy, dz = rx - tx, ry - ty, rz - tz
-                if dx * dx + dy * dy + dz * dz < r2:
-                    near[i] = True
-        return near
+        centres = [grasp_centre(pos, m, w.tcp_local) for w, (pos, m) in zip(self.watched, poses)]
+        return points_near(self._rest, centres, self.params.wake_radius_m)
 
     def _calyx_load(self, fruit: Fruit) -> float:
         state = p.getConstraintState(fruit.calyx, physicsClientId=self.world.client)

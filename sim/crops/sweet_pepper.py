@@ -88,7 +88,7 @@ import pybullet as p
 
 from harvest_bt.sim import props
 from harvest_bt.sim.grippers.swing_cutter import BladeSweep
-from harvest_bt.sim.crops.common import disturbance_ranges, draw, field_of
+from harvest_bt.sim.crops.common import disturbance_ranges, draw, field_of, grasp_centre, points_near
 from harvest_bt.sim.world import FruitTruth, SimWorld
 from harvest_bt.typecheck import dataclass_from_mapping
 
@@ -375,28 +375,14 @@ class SweetPepperPlant:
             else:
                 st = p.getLinkState(w.body, w.link, physicsClientId=cid)
                 pos, orn = st[4], st[5]
-            m = p.getMatrixFromQuaternion(orn)
-            lx, ly, lz = w.tcp_local.tolist()
-            tcps.append((pos[0] + (m[0] * lx + m[1] * ly + m[2] * lz), pos[1] + (m[3] * lx + m[4] * ly + m[5] * lz),
-                         pos[2] + (m[6] * lx + m[7] * ly + m[8] * lz)))
+            tcps.append(grasp_centre(pos, p.getMatrixFromQuaternion(orn), w.tcp_local))
         return tcps
 
     def _near(self, tcps: list) -> list[bool]:
-        """Per fruit: is a watched grasp centre within the wake radius of its picking point?
-
-        Plain Python floats (a few fruits: cheaper than numpy's per-call overhead); the same sums as
-        the arrays' up to the last bit of rounding, which can only matter on the wake sphere itself.
-        """
+        """Per fruit: is a watched grasp centre within the wake radius of its picking point? (plain floats)"""
         if self._picking is None or len(self._picking) != len(self.fruits):
             self._picking = [tuple(float(v) for v in f.truth.extra["picking_point"]) for f in self.fruits]
-        near = [False] * len(self.fruits)
-        r2 = self.params.wake_radius_m ** 2
-        for tx, ty, tz in tcps:
-            for i, (rx, ry, rz) in enumerate(self._picking):
-                dx, dy, dz = rx - tx, ry - ty, rz - tz
-                if dx * dx + dy * dy + dz * dz < r2:
-                    near[i] = True
-        return near
+        return points_near(self._picking, tcps, self.params.wake_radius_m)
 
     def _on_step(self, world: SimWorld) -> None:
         near = self._near(self._effector_tcps())
