@@ -192,15 +192,34 @@ class FourFingerParams:
 
 
 class SimServos:
-    """Four position servos: each shaft's setpoint moves towards its target at the servo's top speed."""
+    """Four position servos: each shaft's setpoint moves towards its target at the servo's top speed.
+
+    The shafts are kept as plain floats (a per-step model of four values: numpy's per-call overhead
+    costs more than the arithmetic); ``setpoint`` and ``target`` return them as arrays.
+    """
 
     def __init__(self, servo_range_deg: tuple[float, float], speed_deg_s: float) -> None:
         if speed_deg_s <= 0 or servo_range_deg[1] <= servo_range_deg[0]:
             raise ValueError("the servo speed must be positive and the range increasing")
         self.lo, self.hi = float(servo_range_deg[0]), float(servo_range_deg[1])
         self.speed = float(speed_deg_s)
-        self.setpoint = np.full(4, self.lo)
-        self.target = np.full(4, self.lo)
+        self._setpoint = [self.lo] * 4
+        self._target = [self.lo] * 4
+        self.version = 0
+        """Counts the changes of the setpoints (a reader can skip work while it stands)."""
+
+    @property
+    def setpoint(self) -> np.ndarray:
+        return np.array(self._setpoint)
+
+    @property
+    def target(self) -> np.ndarray:
+        return np.array(self._target)
+
+    @property
+    def setpoints(self) -> list[float]:
+        """The setpoints as a list of floats (a copy)."""
+        return list(self._setpoint)
 
     def command(self, angles: list[float | None]) -> None:
         if len(angles) != 4:
@@ -209,15 +228,21 @@ class SimServos:
             if angle is not None:
                 if not math.isfinite(angle):
                     raise ValueError(f"servo {k}: angle {angle} is not finite")
-                self.target[k] = min(self.hi, max(self.lo, float(angle)))
+                self._target[k] = min(self.hi, max(self.lo, float(angle)))
 
     def hold(self, angles: np.ndarray) -> None:
-        self.setpoint = np.clip(np.asarray(angles, dtype=float), self.lo, self.hi)
-        self.target = self.setpoint.copy()
+        self._setpoint = np.clip(np.asarray(angles, dtype=float), self.lo, self.hi).tolist()
+        self._target = list(self._setpoint)
+        self.version += 1
 
     def advance(self, dt: float) -> None:
+        """Move each setpoint towards its target by at most ``speed * dt`` (``setpoint + clip(target -
+        setpoint, -step, step)``, elementwise: the same doubles)."""
+        if self._setpoint == self._target:
+            return
         step = self.speed * dt
-        self.setpoint = self.setpoint + np.clip(self.target - self.setpoint, -step, step)
+        self._setpoint = [s + min(step, max(-step, t - s)) for s, t in zip(self._setpoint, self._target)]
+        self.version += 1
 
 
 class FourFingerGripperModel:
@@ -241,7 +266,9 @@ class FourFingerGripperModel:
         self.pad_links = (1, 3, 5, 7)
         self.body = self._build(self._initial_pose(mount, offset))
         self._mount = weld(self.world.client, self.body, mount, offset)
-        self._last_racks: tuple[float, ...] | None = None
+        self._rack_list, self._pad_list = list(self.rack_joints), list(self.pad_links)
+        self._last_racks: list[float] | None = None
+        self._racks_version = -1
         p.setJointMotorControlArray(self.body, list(self.pad_links), p.VELOCITY_CONTROL, forces=[0.0] * 4,
                                     physicsClientId=world.client)
         world.add_step_hook(self._on_step)
@@ -324,17 +351,22 @@ class FourFingerGripperModel:
                            maxForce=2000.0, physicsClientId=self.world.client)
 
     def _drive(self) -> None:
-        racks = tuple(float(x) for x in np.radians(self.servos.setpoint) * self.params.pinion_radius_m)
-        if racks != self._last_racks:
-            self._last_racks = racks
-            p.setJointMotorControlArray(self.body, list(self.rack_joints), p.POSITION_CONTROL,
-                                        targetPositions=list(racks), forces=[self.params.servo_stall_force_n] * 4,
-                                        positionGains=[self.params.rack_gain] * 4, physicsClientId=self.world.client)
-        states = p.getJointStates(self.body, list(self.pad_links), physicsClientId=self.world.client)
+        """Rack targets from the servo shafts (sent when they change) and the fin-ray springs' forces
+        (every step: they follow the pads)."""
+        servos, cid = self.servos, self.world.client
+        if servos.version != self._racks_version:
+            self._racks_version = servos.version
+            pinion = self.params.pinion_radius_m
+            racks = [math.radians(a) * pinion for a in servos.setpoints]   # as np.radians(setpoint) * pinion
+            if racks != self._last_racks:
+                self._last_racks = racks
+                p.setJointMotorControlArray(self.body, self._rack_list, p.POSITION_CONTROL, targetPositions=racks,
+                                            forces=[self.params.servo_stall_force_n] * 4,
+                                            positionGains=[self.params.rack_gain] * 4, physicsClientId=cid)
+        states = p.getJointStates(self.body, self._pad_list, physicsClientId=cid)
         k, c = self.params.finray_stiffness_n_m, self.params.finray_damping_n_s_m
         forces = [-k * s[0] - c * s[1] for s in states]
-        p.setJointMotorControlArray(self.body, list(self.pad_links), p.TORQUE_CONTROL, forces=forces,
-                                    physicsClientId=self.world.client)
+        p.setJointMotorControlArray(self.body, self._pad_list, p.TORQUE_CONTROL, forces=forces, physicsClientId=cid)
 
     def _on_step(self, world: SimWorld) -> None:
         self.servos.advance(world.dt)

@@ -99,6 +99,7 @@ class TaxelModel:
         self._seq = 0
         self._pending: deque[TaxelFrame] = deque()
         self._latest: TaxelFrame | None = None
+        self._unloaded = self._unloaded_frame()
         world.add_step_hook(self._on_step)
 
     @property
@@ -113,12 +114,18 @@ class TaxelModel:
             self._latest = self._pending.popleft()
 
     def sample(self) -> TaxelFrame:
-        """Sample a frame now (the step hook calls this once per period)."""
-        raw = self.readings(self.clean_forces())
-        forces = self.calibration.force_of(raw)
-        pressure = np.array([forces[:, ARRAY_SIZE * k:ARRAY_SIZE * (k + 1)].max() for k in range(FINGERS)])
-        frame = TaxelFrame(stamp=round(self.world.time, 9), raw=raw, pressure_mpa=pressure / TAXEL_AREA_M2 / 1e6,
-                           seq=self._seq)
+        """Sample a frame now (the step hook calls this once per period).
+
+        A frame with no finger loaded is the unloaded frame computed once (``_unloaded``); its noise is
+        still drawn, so the world's generator moves on as for any frame."""
+        clean, loaded = self._clean()
+        if loaded or self._unloaded is None:
+            raw = self.readings(clean)
+            pressure = self._pressure_mpa(raw)
+        else:
+            self._noise()
+            raw, pressure = self._unloaded[0].copy(), self._unloaded[1].copy()
+        frame = TaxelFrame(stamp=round(self.world.time, 9), raw=raw, pressure_mpa=pressure, seq=self._seq)
         self._seq += 1
         return frame
 
@@ -128,21 +135,50 @@ class TaxelModel:
     def readings(self, forces: np.ndarray) -> np.ndarray:
         """Integer readings of a (24, 16) force map, with seeded noise on the responding taxels."""
         raw = self.calibration.raw_of(forces)
-        noise = self.world.rng.normal(0.0, 1.0, TAXEL_SHAPE) * self.noise_counts
-        raw = np.where(forces >= self.calibration.f_min_n, raw + noise, raw)
+        raw = np.where(forces >= self.calibration.f_min_n, raw + self._noise(), raw)
+        return self._rounded(raw)
+
+    def _noise(self) -> np.ndarray:
+        """One frame's reading noise (counts), drawn from the world's generator."""
+        return self.world.rng.normal(0.0, 1.0, TAXEL_SHAPE) * self.noise_counts
+
+    @staticmethod
+    def _rounded(raw: np.ndarray) -> np.ndarray:
         return np.clip(np.rint(raw), RAW_MIN, RAW_MAX).astype(np.int32)
+
+    def _pressure_mpa(self, raw: np.ndarray) -> np.ndarray:
+        """Each finger's largest decoded taxel force over the taxel's area (MPa)."""
+        forces = self.calibration.force_of(raw)
+        pressure = np.array([forces[:, ARRAY_SIZE * k:ARRAY_SIZE * (k + 1)].max() for k in range(FINGERS)])
+        return pressure / TAXEL_AREA_M2 / 1e6
+
+    def _unloaded_frame(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """(raw, pressure_mpa) of a frame with no force on any taxel, as ``readings`` and ``sample`` make it
+        (no taxel responds, so no noise is added); None if the calibration responds to 0 N."""
+        if self.calibration.f_min_n <= 0.0:
+            return None
+        raw = self._rounded(self.calibration.raw_of(np.zeros(TAXEL_SHAPE)))
+        return raw, self._pressure_mpa(raw)
 
     # ---- the patch model ------------------------------------------------------------------------
     def clean_forces(self) -> np.ndarray:
         """Noise-free taxel forces (N), shape (24, 16)."""
+        return self._clean()[0]
+
+    def _clean(self) -> tuple[np.ndarray, bool]:
+        """The noise-free frame, and whether any finger carries a load (else the frame is all zeros)."""
         frame = np.zeros(TAXEL_SHAPE)
+        loaded = False
         self._stuck = self._stuck_bodies()         # one pass over the constraints for the four fingers
         try:
             for k in range(FINGERS):
-                frame[:, ARRAY_SIZE * k:ARRAY_SIZE * (k + 1)] = self.finger_forces(k)
+                forces = self._loaded_finger_forces(k)
+                if forces is not None:
+                    frame[:, ARRAY_SIZE * k:ARRAY_SIZE * (k + 1)] = forces
+                    loaded = True
         finally:
             self._stuck = None
-        return frame
+        return frame, loaded
 
     def _stuck_bodies(self) -> dict[int, list[int]]:
         """Per gripper link, the bodies welded to it (a fixed constraint from the link), in constraint order."""
@@ -190,9 +226,14 @@ class TaxelModel:
 
     def finger_forces(self, finger: int) -> np.ndarray:
         """The (24, 4) clean forces of one finger: its load spread as the skin's patch."""
+        forces = self._loaded_finger_forces(finger)
+        return np.zeros((ARRAYS_PER_FINGER * ARRAY_SIZE, ARRAY_SIZE)) if forces is None else forces
+
+    def _loaded_finger_forces(self, finger: int) -> np.ndarray | None:
+        """``finger_forces``, or None when the finger carries no load."""
         total, centre, radius = self.finger_load(finger)
         if total <= 0.0 or centre is None:
-            return np.zeros((ARRAYS_PER_FINGER * ARRAY_SIZE, ARRAY_SIZE))
+            return None
         skin = self.gripper.params.skin
         delta = skin.indentation(total, radius)
         cells = skin.pressure_pa(self._s - centre[0], self._u - centre[1], delta, radius).mean(axis=2)
