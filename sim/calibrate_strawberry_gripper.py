@@ -25,8 +25,8 @@ alternatives were tried and rejected: a pure sensor latency (0.08-0.16 s) with a
 chatters at the Nyquist rate.
 
 * steps_to_closure 9000 (28 mm stroke per pad: 3.1 um per step)
-* max_step_rate 1000 steps/s; control acceleration 110 steps/s^2 (travel acceleration 4000 for
-  absolute moves, which the force loop never uses); it was 100 until the peduncle became an elastic
+* max_step_rate 1000 steps/s; control acceleration 110 steps/s^2 (travel profile 4000 steps/s at
+  16000 steps/s^2 for absolute moves, which the force loop never uses); it was 100 until the peduncle became an elastic
   multibody, which moved the 30 mm rise from 2.00 to 2.04 s (110: 1.92 s, 6.6 %, median of seeds 1-5)
 * foam contactStiffness 1500 N/m per contact point, contactDamping 60 N s/m, friction 1.0
 * PPS 25 Hz, noise 0.01 N per taxel, spread 4 mm, no latency

@@ -14,6 +14,7 @@ from __future__ import annotations
 import ctypes
 import ctypes.util
 import hashlib
+import math
 import os
 import struct
 import sys
@@ -118,8 +119,10 @@ class SimWorld:
                 hook(self)
 
     def advance_to(self, t: float) -> None:
-        """Step until the physics time reaches ``t`` (the nearest whole step)."""
-        target = int(round(t * self.physics_hz))
+        """Step until the physics time reaches at least ``t``, so a sensor sampled at ``t`` has its
+        frame ready for the tick at ``t`` (rounding to the nearest step left 2 of 5 ticks of a 25 Hz loop
+        over 240 Hz physics a step short of their frame)."""
+        target = math.ceil(t * self.physics_hz - 1e-6)
         if target > self.steps:
             self.step(target - self.steps)
 

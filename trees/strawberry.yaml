@@ -9,8 +9,8 @@ params:
   force_ref: 6.0            # F_ref of Algorithm 1 (N)
   grasp_attempts: 6         # grasps per fruit: the first, then at most 5 repositions
   standoff_m: 0.08          # pre-grasp distance from the fruit's centre
-  approach_speed_m_s: 0.08
-  preshape_gap_m: 0.004     # the fingers close to this gap around the fruit on the way
+  approach_speed_m_s: 0.15
+  preshape_gap_m: 0.008     # the fingers close to this gap around the fruit on the way (clear of a fruit a few mm off)
   detach_angle_deg: 60      # technique B: bend the stem this far towards the sepal...
   detach_retract_m: 0.05    # ...then pull back this far
 
@@ -43,7 +43,7 @@ subtrees:
         - give_up: {reason: "not graspable: a criterion fired on every grasp"}
 
   pick_fruit:
-    params: {force_ref: 6.0, attempts: 4, standoff_m: 0.08, approach_speed_m_s: 0.08, preshape_gap_m: 0.004,
+    params: {force_ref: 6.0, attempts: 4, standoff_m: 0.08, approach_speed_m_s: 0.15, preshape_gap_m: 0.008,
              detach_angle_deg: 60.0, detach_retract_m: 0.05}
     root:
       sequence:
@@ -60,7 +60,7 @@ subtrees:
         - parallel:                      # keep the force regulated while the wrist bends the stem
             - fuzzy_regulate: {f_ref: $force_ref, finish_when_secure: false}
             - twist_detach: {technique: B, axis: pitch, other_axes: [yaw], angle_deg: $detach_angle_deg,
-                            retract_m: $detach_retract_m}   # yaw: bend sideways when pitch is blocked
+                            retract_m: $detach_retract_m, retract_speed_m_s: 0.1}   # yaw: bend sideways when pitch is blocked
           policy: one
           name: detach
         - deposit: {crop: strawberry, target: "{target}"}

@@ -33,6 +33,11 @@ Departures from the paper, on by default (parameters; ``share_min: 0``, ``balanc
   reached dF 3.16 N and fired. The ``dF`` the event reports is the one the criterion used.
 * ``offset_estimate: centroid``: the offset move's distance from the row centroid of the load, not
   the row of the largest taxel (see ``harvest_bt.behaviours.grasp.tactile``).
+* ``offset_limit_m`` (where the load sits): eq. 1 fires on a finger only if its load's row centroid
+  is also further than this from axis l. T^k grows with the force, so near the 6 N reference a
+  fruit 1.5 mm off axis l passes T_crit = 3 (a sixth of the mission's firings, all followed by a
+  needless release), although the pad holds it well; a fruit that is really off fires at first
+  contact as before.
 * ``frames``: a criterion must hold on that many consecutive frames (rejects one noisy frame).
 * ``min_force_n``: no check below this F_eq.
 
@@ -47,8 +52,8 @@ from typing import Any, Literal
 import numpy as np
 from py_trees.common import Status
 
-from harvest_bt.behaviours.grasp.tactile import (FINGER_ANGLES_DEG, FrameReader, offset_reposition,
-                                                 uneven_reposition)
+from harvest_bt.behaviours.grasp.tactile import (FINGER_ANGLES_DEG, FrameReader, load_centroids,
+                                                 offset_reposition, uneven_reposition)
 from harvest_bt.behaviours.regulate.pps_forces import (EQ4_WEIGHTS, equivalent_force, finger_totals, offset_moments,
                                                        uneven_differences)
 from harvest_bt.leaf import Leaf, Port
@@ -65,6 +70,8 @@ class EvaluateCriteriaParams:
     """F_ref written while no criterion fires (eq. 3)."""
     row_pitch_m: float = 0.005
     """PPS row pitch along the finger: converts the offset rule's row distance into metres."""
+    offset_limit_m: float = 0.0025
+    """eq. 1 counts on a finger only when its load's centroid is further than this from axis l (0: the paper)."""
     offset_estimate: Literal["centroid", "max_row"] = "centroid"
     """Offset move distance: the load's row centroid, or the paper's row of the largest force."""
     uneven_distance_m: float = 0.003
@@ -87,6 +94,8 @@ class EvaluateCriteriaParams:
     def __post_init__(self) -> None:
         if self.t_crit <= 0 or self.f_crit <= 0 or self.frames < 1 or self.row_pitch_m <= 0:
             raise ValueError("t_crit, f_crit and row_pitch_m must be positive and frames at least 1")
+        if self.offset_limit_m < 0:
+            raise ValueError("offset_limit_m must not be negative")
 
 
 @register_leaf("evaluate_criteria")
@@ -145,17 +154,17 @@ class EvaluateCriteria(Leaf):
         self._totals = finger_totals(frame.data)
         diffs = self._differences(frame.data)
         self._last = (moments, diffs, f_eq)
-        fired = self._fired(moments, diffs, f_eq)
+        fired = self._fired(moments, diffs, f_eq, frame.data)
         if fired is None:
             self.write("force_ref", self.params.f_ref)
             return Status.RUNNING
         return self._fire(fired, frame.data, moments, diffs, f_eq)
 
     # -- small steps ---------------------------------------------------------------------------
-    def _fired(self, moments: np.ndarray, diffs: np.ndarray, f_eq: float) -> str | None:
+    def _fired(self, moments: np.ndarray, diffs: np.ndarray, f_eq: float, data: np.ndarray) -> str | None:
         """Which criterion fires on this frame (after the gate and the consecutive-frame rule)."""
         gated = f_eq < self.params.min_force_n
-        now = {"offset": not gated and float(np.abs(moments).max()) > self.params.t_crit,
+        now = {"offset": not gated and self._offset_fires(moments, data),
                "uneven": not gated and (float(diffs.max()) > self.params.f_crit or self._share_fires())}
         for name, firing in now.items():
             self._streak[name] = self._streak[name] + 1 if firing else 0
@@ -163,6 +172,13 @@ class EvaluateCriteria(Leaf):
             if self._streak[name] >= self.params.frames:
                 return name
         return None
+
+    def _offset_fires(self, moments: np.ndarray, data: np.ndarray) -> bool:
+        """eq. 1 on some finger whose load also sits further than ``offset_limit_m`` from axis l."""
+        over = np.abs(moments) > self.params.t_crit
+        if self.params.offset_limit_m > 0 and over.any():
+            over &= np.abs(load_centroids(data, self.params.row_pitch_m)) > self.params.offset_limit_m
+        return bool(over.any())
 
     def _differences(self, data: np.ndarray) -> np.ndarray:
         """dF^k of eq. 2, over raw or balanced finger loads (see the module docstring)."""

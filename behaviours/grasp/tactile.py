@@ -77,16 +77,20 @@ ROW_POSITIONS: np.ndarray = np.arange(6) - 2.5
 """Signed row centres in pitches from axis l: -2.5 for row 1 (fingertip), +2.5 for row 6 (palm)."""
 
 
+def load_centroids(data: np.ndarray, row_pitch_m: float) -> np.ndarray:
+    """Per finger, the signed distance (m) of its load's row centroid from axis l (+ towards the palm)."""
+    rows = np.clip(np.asarray(data, dtype=float).sum(axis=2), 0.0, None)
+    return rows @ ROW_POSITIONS / np.maximum(rows.sum(axis=1), 1e-9) * row_pitch_m
+
+
 def offset_reposition(data: np.ndarray, moments: np.ndarray, row_pitch_m: float,
                       estimate: str = "centroid") -> list[float]:
     """Section 3.3's offset move: along tool z by the sign of T^k, by the load's distance from axis l."""
     k = int(np.argmax(np.abs(moments)))
-    finger = np.asarray(data[k], dtype=float)
     if estimate == "max_row":
-        distance = row_distance(int(np.argmax(finger.max(axis=1))), row_pitch_m)
+        distance = row_distance(int(np.argmax(np.asarray(data[k], dtype=float).max(axis=1))), row_pitch_m)
     else:
-        rows = np.clip(finger.sum(axis=1), 0.0, None)
-        distance = abs(float(rows @ ROW_POSITIONS) / max(float(rows.sum()), 1e-9)) * row_pitch_m
+        distance = abs(float(load_centroids(data, row_pitch_m)[k]))
     return [0.0, 0.0, math.copysign(distance, -float(moments[k]))]
 
 

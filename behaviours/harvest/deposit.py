@@ -27,6 +27,8 @@ class DepositParams(PlanningParams):
     strawberry falling 0.2 m onto the crate's floor lands with over 10 N."""
     look_height_m: float = 0.15
     """How far the tool rises after letting go, so the camera sees the whole crate."""
+    rise_speed_m_s: float = 0.25
+    """Tool speed of that rise (the fruit is already out of the gripper)."""
     settle_s: float = 0.8
     """Time for the fruit to fall and come to rest before looking (counted from letting go)."""
     camera: Literal["hand", "far"] = "hand"
@@ -38,8 +40,9 @@ class DepositParams(PlanningParams):
         super().__post_init__()
         if self.crop not in PRESETS:
             raise ValueError(f"no colour thresholds for '{self.crop}' yet (have: {', '.join(PRESETS)})")
-        if self.drop_height_m < 0 or self.look_height_m < 0 or self.settle_s <= 0:
-            raise ValueError("drop_height_m and look_height_m must not be negative, settle_s must be positive")
+        if self.drop_height_m < 0 or self.look_height_m < 0 or self.settle_s <= 0 or self.rise_speed_m_s <= 0:
+            raise ValueError("drop_height_m and look_height_m must not be negative, settle_s and rise_speed_m_s "
+                             "must be positive")
 
 
 @register_leaf("deposit")
@@ -98,7 +101,8 @@ class Deposit(PlannedMove):
         if self._phase == "open":
             if not self.gripper.is_moving():
                 self._phase, self._opened = "rise", self.now
-                self._rise = self.arm.move_linear((0.0, 0.0, 1.0), self.params.look_height_m, 0.1) \
+                self._rise = self.arm.move_linear((0.0, 0.0, 1.0), self.params.look_height_m,
+                                                   self.params.rise_speed_m_s) \
                     if self.params.look_height_m > 0 else None
             return Status.RUNNING
         if self._rise is not None:

@@ -40,7 +40,7 @@ class SimThreeFingerGripper(ThreeFingerGripper):
 
     @property
     def max_step_rate(self) -> float:
-        return self.model.stepper.max_step_rate
+        return self.model.stepper.travel_rate
 
     @property
     def body(self) -> int:
@@ -70,6 +70,9 @@ class SimThreeFingerGripper(ThreeFingerGripper):
 
     def target_steps(self) -> int:
         return self.model.stepper.target
+
+    def is_moving(self) -> bool:
+        return self.model.stepper.moving
 
     def steps_for_width(self, diameter_m: float) -> int:
         """Stepper position at which the pads just touch a centred sphere of this diameter."""

@@ -54,11 +54,14 @@ class ThreeFingerParams:
     steps_to_closure: int = 9000
     """Motor steps from fully open to fully closed."""
     max_step_rate: float = 1000.0
-    """Fastest motor speed, steps/s."""
+    """The driver's speed limit for relative (force-control) moves, steps/s."""
     max_step_accel: float = 110.0
     """The driver's acceleration for relative (force-control) moves, steps/s^2: quasi-static fingers."""
-    travel_accel: float = 4000.0
-    """The driver's acceleration for absolute moves (``move_to``, ``open_fully``), steps/s^2."""
+    travel_step_rate: float = 4000.0
+    """The driver's speed limit for absolute moves (``move_to``, ``open_fully``), steps/s: the pads
+    travel in free space at 12 mm/s (the fuzzy loop's 1000 steps/s took 2-3 s per pre-close)."""
+    travel_accel: float = 16000.0
+    """The driver's acceleration for absolute moves, steps/s^2."""
     stroke_m: float = 0.028
     """Radial travel of each pad from open to closed."""
     open_radius_m: float = 0.034
@@ -108,7 +111,9 @@ class SimStepper:
     """A stepper motor on a lead screw: integer steps, travel [0, steps_to_closure], trapezoidal motion.
 
     ``move_steps(n)`` sets the target to the present position plus ``n`` (a pending move is
-    replaced, as a stepper driver's "move relative" does). ``advance(dt)`` runs the driver's
+    replaced, as a stepper driver's "move relative" does) under the control profile; ``move_to`` is
+    an absolute move under the travel profile (faster, for free-space pre-closing and opening).
+    ``advance(dt)`` runs the driver's
     trapezoidal profile: accelerate at ``max_step_accel`` up to ``max_step_rate`` towards the target,
     and decelerate when the stopping distance ``v^2 / (2 a)`` reaches the distance to go. A new target
     closer than the stopping distance is overshot and then reached from the other side: the motor's
@@ -116,14 +121,14 @@ class SimStepper:
     """
 
     def __init__(self, steps_to_closure: int, max_step_rate: float, max_step_accel: float,
-                 travel_accel: float | None = None) -> None:
+                 travel_accel: float | None = None, travel_step_rate: float | None = None) -> None:
         if steps_to_closure <= 0 or max_step_rate <= 0 or max_step_accel <= 0:
             raise ValueError("steps_to_closure, max_step_rate and max_step_accel must be positive")
         self.steps_to_closure = int(steps_to_closure)
-        self.max_step_rate = float(max_step_rate)
-        self.control_accel = float(max_step_accel)
+        self.control_rate, self.control_accel = float(max_step_rate), float(max_step_accel)
+        self.travel_rate = float(travel_step_rate or max_step_rate)
         self.travel_accel = float(travel_accel or max_step_accel)
-        self.max_step_accel = self.control_accel
+        self.max_step_rate, self.max_step_accel = self.control_rate, self.control_accel
         self._position = 0.0
         self._velocity = 0.0
         self._target = 0
@@ -141,17 +146,22 @@ class SimStepper:
     def target(self) -> int:
         return self._target
 
+    @property
+    def moving(self) -> bool:
+        """Not yet at rest on the target (the rounded position reaches it while still braking)."""
+        return self._velocity != 0.0 or self.position != self._target
+
     def _clamp(self, steps: float) -> int:
         return int(min(self.steps_to_closure, max(0, round(steps))))
 
     def move_steps(self, steps: int) -> None:
-        """Relative move at the control acceleration."""
-        self.max_step_accel = self.control_accel
+        """Relative move under the control profile."""
+        self.max_step_rate, self.max_step_accel = self.control_rate, self.control_accel
         self._target = self._clamp(self.position + int(steps))
 
     def move_to(self, steps: int) -> None:
-        """Absolute move at the travel acceleration (pre-positioning, opening)."""
-        self.max_step_accel = self.travel_accel
+        """Absolute move under the travel profile (pre-positioning, opening)."""
+        self.max_step_rate, self.max_step_accel = self.travel_rate, self.travel_accel
         self._target = self._clamp(steps)
 
     def stop(self) -> None:
@@ -198,7 +208,7 @@ class ThreeFingerGripperModel:
         self.world = world
         self.params = params or ThreeFingerParams()
         self.stepper = SimStepper(self.params.steps_to_closure, self.params.max_step_rate, self.params.max_step_accel,
-                                  self.params.travel_accel)
+                                  self.params.travel_accel, self.params.travel_step_rate)
         self.body = self._build(offset)
         self.finger_links = (0, 1, 2)
         self._mount = self._weld(mount, offset)

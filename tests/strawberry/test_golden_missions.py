@@ -20,8 +20,8 @@ ONE_RIPE_FRUIT = {"scenario.fruits.count": 1, "scenario.fruits.ripe_fraction": 1
 CASES = {
     "correct": ("strawberry_correct", 0, {}),
     "offset": ("strawberry_offset", 1, {}),
-    "uneven": ("strawberry_uneven", 1, {}),
-    "not_graspable": ("strawberry_offset", 0, {"grasp_attempts": 2}),
+    "uneven": ("strawberry_uneven", 3, {}),
+    "not_graspable": ("strawberry_uneven", 0, {"grasp_attempts": 2}),
 }
 
 
@@ -55,12 +55,12 @@ def test_an_offset_grasp_fires_offset_early_then_is_repositioned_and_regrasped()
 
 
 def test_an_uneven_grasp_fires_uneven_then_releases_and_repositions_towards_the_least_loaded_finger():
-    # Known limit (docs/strawberry.md): after the uneven move the hanging fruit is often read as
-    # offset on the regrasp, and this one is finally skipped; the golden trace pins that down too.
     trace = run_case("uneven")
     criteria = trace.events("criteria")
     assert criteria[0]["fired"] == "uneven" and criteria[0]["F_eq"] < 2.0
-    trace.assert_event_order(["criteria", "release", "reposition", "criteria"])
+    assert criteria[-1]["fired"] is None
+    trace.assert_event_order(["criteria", "release", "reposition", "criteria", "detach", "deposit"])
+    assert trace.result["harvested"] == 1
     move = trace.events("reposition")[0]["vector"]
     assert move[2] == 0.0 and (move[0] or move[1])  # in the tool's x-y plane, not along the fingers
     assert_golden(trace, GOLDEN / "uneven.jsonl.gz")
