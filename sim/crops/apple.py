@@ -73,7 +73,8 @@ import pybullet as p
 
 from harvest_bt.sim import props
 from harvest_bt.sim.grippers.four_finger import SkinContact
-from harvest_bt.sim.crops.common import disturbance_ranges, draw, field_of, grasp_centre, points_near
+from harvest_bt.sim.crops.common import (closer_than, distance, disturbance_ranges, draw, field_of, grasp_centre,
+                                         points_near)
 from harvest_bt.sim.world import FruitTruth, SimWorld
 from harvest_bt.typecheck import dataclass_from_mapping
 
@@ -236,6 +237,29 @@ def _frame(world: SimWorld, body: int, link: int) -> tuple[np.ndarray, np.ndarra
     return np.array(pos), np.array(p.getMatrixFromQuaternion(orn)).reshape(3, 3)
 
 
+class _Effectors:
+    """The watched effectors in one step: grasp centres in plain floats, and their numpy frames
+    ``(watched, tcp, rotation)`` (``AppleBranch._effector_frames``) built on first use."""
+
+    def __init__(self, branch: AppleBranch, poses: list[tuple[tuple, tuple]],
+                 centres: list[tuple[float, float, float]]) -> None:
+        self._branch, self._poses, self.centres = branch, poses, centres
+        self.watched = branch.watched[:len(centres)]
+        self._frames: list[tuple[Watched, np.ndarray, np.ndarray]] | None = None
+
+    @property
+    def frames(self) -> list[tuple[Watched, np.ndarray, np.ndarray]]:
+        if self._frames is None:
+            self._frames = self._branch._effector_frames(self._poses)
+        return self._frames
+
+    def within(self, index: int, point: Sequence[float], limit: float) -> bool:
+        """``np.linalg.norm(tcp - point) < limit`` for effector ``index``'s frame, from the plain floats
+        unless the distance is a hair from the limit (``closer_than``)."""
+        return closer_than(distance(self.centres[index], point), limit,
+                           lambda: float(np.linalg.norm(self.frames[index][1] - np.asarray(point))))
+
+
 def twist_angle(rest: Sequence[float], now: Sequence[float]) -> float:
     """psi: rotation of the fruit about its own stem axis (body +z) since rest (rad, in (-pi, pi])."""
     _, inv = p.invertTransform([0, 0, 0], rest)
@@ -295,9 +319,10 @@ class AppleBranch:
 
     def _on_step(self, world: SimWorld) -> None:
         poses = self._effector_poses()
-        near = self._near_effector(poses)
+        centres = [grasp_centre(pos, m, w.tcp_local) for w, (pos, m) in zip(self.watched, poses)]
+        near = self._near_effector(centres)
         sweep = world.steps % self.params.sweep_steps == 0
-        frames = None                   # built only when a fruit is awake
+        effectors = None                # built only when a fruit is awake
         for fruit, is_near in zip(self.fruits, near):
             truth = fruit.truth
             if truth.lost or truth.deposited:
@@ -306,15 +331,14 @@ class AppleBranch:
                 fruit.awake = is_near or (sweep and self._loaded(fruit))
                 if not fruit.awake:
                     continue
-            if frames is None:
-                frames = self._effector_frames(poses)
-            self._update(fruit, frames)
+            if effectors is None:
+                effectors = _Effectors(self, poses, centres)
+            self._update(fruit, effectors)
 
-    def _near_effector(self, poses: list) -> list[bool]:
+    def _near_effector(self, centres: list[tuple[float, float, float]]) -> list[bool]:
         """Per fruit: is a watched grasp centre within the wake radius of its rest position? (plain floats)"""
         if self._rest is None or len(self._rest) != len(self.fruits):
             self._rest = [tuple(float(v) for v in f.truth.extra["rest_position"]) for f in self.fruits]
-        centres = [grasp_centre(pos, m, w.tcp_local) for w, (pos, m) in zip(self.watched, poses)]
         return points_near(self._rest, centres, self.params.wake_radius_m)
 
     def _junction_load(self, fruit: Fruit) -> float:
@@ -323,20 +347,19 @@ class AppleBranch:
         state = p.getConstraintState(fruit.junction, physicsClientId=self.world.client)
         return float(math.sqrt(state[0] ** 2 + state[1] ** 2 + state[2] ** 2))
 
-    def _update(self, fruit: Fruit, frames: list) -> None:
+    def _update(self, fruit: Fruit, effectors: _Effectors) -> None:
         cid = self.world.client
         pos, orn = p.getBasePositionAndOrientation(fruit.truth.body, physicsClientId=cid)
-        centre = np.array(pos)
         if fruit.junction is not None:
-            self._yield(fruit, centre, frames)
-            self._place_leaf(fruit, centre, frames)
+            self._yield(fruit, pos, effectors)
+            self._place_leaf(fruit, pos, effectors)
             torque = self._torsion(fruit, orn)
             self._check_detach(fruit, torque)
         self._check_leaf_stem(fruit)
         self._check_bruise(fruit)
         if fruit.junction is None:
-            self._check_landing(fruit, centre)
-        elif not any(np.linalg.norm(tcp - centre) < self.params.wake_radius_m for _, tcp, _ in frames):
+            self._check_landing(fruit, np.array(pos))
+        elif not any(effectors.within(i, pos, self.params.wake_radius_m) for i in range(len(effectors.centres))):
             fruit.awake = self._loaded(fruit)
 
     def _loaded(self, fruit: Fruit) -> bool:
@@ -348,12 +371,13 @@ class AppleBranch:
         return (self._junction_load(fruit) > 1.5 * fruit.mass * 9.81
                 or torque > 0.05 * twist_strength(fruit.stem_diameter_mm))
 
-    def _yield(self, fruit: Fruit, centre: np.ndarray, frames: list) -> None:
+    def _yield(self, fruit: Fruit, centre: Sequence[float], effectors: _Effectors) -> None:
         """Move the junction once an effector arrives (approach and lateral offsets)."""
         now = self.world.time
         if fruit.offset_start is None:
-            for _, tcp, rot in frames:
-                if np.linalg.norm(tcp - centre) < self.params.offset_trigger_m:
+            for i in range(len(effectors.centres)):
+                if effectors.within(i, centre, self.params.offset_trigger_m):
+                    rot = effectors.frames[i][2]
                     approach, lateral, angle = fruit.offset_local
                     side = math.cos(angle) * rot[:, 0] + math.sin(angle) * rot[:, 1]
                     fruit.offset_start, fruit.offset_delta = now, approach * rot[:, 2] + lateral * side
@@ -368,14 +392,18 @@ class AppleBranch:
         fruit.offset_done = ramp >= 1.0
 
     def _torsion(self, fruit: Fruit, orn: tuple) -> float:
-        """Apply the stem's torsion spring for the next step; return its moment T (N m)."""
+        """Apply the stem's torsion spring for the next step; return its moment T (N m).
+
+        The spin is numpy's dot product (BLAS, which fuses multiply-adds: a plain-float sum differs in
+        the last bit and the torque would with it); the rest is scalar arithmetic."""
         cid = self.world.client
         psi = twist_angle(fruit.rest_orientation, orn)
-        axis = np.array(p.getMatrixFromQuaternion(orn))[[2, 5, 8]]
+        m = p.getMatrixFromQuaternion(orn)
+        axis = (m[2], m[5], m[8])
         spin = float(np.dot(p.getBaseVelocity(fruit.truth.body, physicsClientId=cid)[1], axis))
         moment = fruit.torsion_k * psi
-        p.applyExternalTorque(fruit.truth.body, -1, (-(moment + fruit.torsion_c * spin) * axis).tolist(),
-                              p.WORLD_FRAME, physicsClientId=cid)
+        scale = -(moment + fruit.torsion_c * spin)
+        p.applyExternalTorque(fruit.truth.body, -1, [scale * a for a in axis], p.WORLD_FRAME, physicsClientId=cid)
         return abs(moment)
 
     def _check_detach(self, fruit: Fruit, torque: float) -> None:
@@ -392,16 +420,16 @@ class AppleBranch:
                         cause=cause)
 
     # ---- the interfering leaf -------------------------------------------------------------------
-    def _place_leaf(self, fruit: Fruit, centre: np.ndarray, frames: list) -> None:
+    def _place_leaf(self, fruit: Fruit, centre: Sequence[float], effectors: _Effectors) -> None:
         leaf = fruit.leaf
         if leaf is None or leaf.placed:
             return
-        for watched, tcp, rot in frames:
-            if len(watched.fingers) > leaf.finger and np.linalg.norm(tcp - centre) < self.params.leaf_trigger_m:
-                self._lay_leaf(fruit, centre, watched, rot)
+        for i, watched in enumerate(effectors.watched):
+            if len(watched.fingers) > leaf.finger and effectors.within(i, centre, self.params.leaf_trigger_m):
+                self._lay_leaf(fruit, watched)
                 return
 
-    def _lay_leaf(self, fruit: Fruit, centre: np.ndarray, watched: Watched, rot: np.ndarray) -> None:
+    def _lay_leaf(self, fruit: Fruit, watched: Watched) -> None:
         """Lay the leaf on the finger's skin, facing the fruit, and give it its friction."""
         leaf, prm, cid = fruit.leaf, self.params, self.world.client
         _, pad_link = watched.fingers[leaf.finger]
@@ -438,10 +466,13 @@ class AppleBranch:
     # ---- bruises, landing ------------------------------------------------------------------------
     def contact_pressures(self, fruit: Fruit) -> list[tuple[float, float]]:
         """(peak pressure in MPa, normal force in N) of each watched effector link or leaf pressing on the fruit."""
+        points = p.getContactPoints(bodyA=fruit.truth.body, physicsClientId=self.world.client)
+        if not points:
+            return []
         skins = {w.body: w.skin for w in self.watched}
         default = self.watched[0].skin if self.watched else SkinContact()
         per_contact: dict[tuple[int, int], float] = {}
-        for cp in p.getContactPoints(bodyA=fruit.truth.body, physicsClientId=self.world.client):
+        for cp in points:
             if cp[2] in skins or cp[2] in self._leaf_bodies:
                 key = (cp[2], cp[4])
                 per_contact[key] = per_contact.get(key, 0.0) + cp[9]

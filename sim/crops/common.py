@@ -5,7 +5,8 @@
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+import math
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 from harvest_bt.sim.world import SimWorld
@@ -57,3 +58,24 @@ def points_near(points: Sequence[tuple[float, float, float]], centres: Sequence[
             if dx * dx + dy * dy + dz * dz < r2:
                 near[i] = True
     return near
+
+
+NEAR_TIE_M = 1e-9
+"""How near its limit a plain-float distance must lie for ``closer_than`` to ask for the numpy one: plain
+sums and numpy's (BLAS, with fused multiply-adds) differ by a few units in the last place, about 1e-16 m
+for the lengths here."""
+
+
+def distance(a: Sequence[float], b: Sequence[float]) -> float:
+    """|a - b| of two 3-vectors, in plain floats."""
+    dx, dy, dz = a[0] - b[0], a[1] - b[1], a[2] - b[2]
+    return math.sqrt(dx * dx + dy * dy + dz * dz)
+
+
+def closer_than(plain: float, limit: float, exact: Callable[[], float]) -> bool:
+    """``exact() < limit``, where ``exact`` computes the (numpy) distance a model compares with ``limit``
+    and ``plain`` is the same distance in plain floats: decided from ``plain`` unless it lies within
+    ``NEAR_TIE_M`` of the limit, where only ``exact`` can say (so the outcome is always ``exact``'s)."""
+    if abs(plain - limit) > NEAR_TIE_M:
+        return plain < limit
+    return bool(exact() < limit)
