@@ -45,6 +45,7 @@ the world (``set_world_pose`` moves it, for tests and scripted motions).
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -148,7 +149,12 @@ class JawServo:
         self.force_limit = params.min_force_n
         self._setpoint = 0.0
         self._target_q = 0.0
-        self.forces = np.zeros(2)
+        self._forces = (0.0, 0.0)
+
+    @property
+    def forces(self) -> np.ndarray:
+        """The jaw forces of the last step (+ closes), jaws A and B."""
+        return np.array(self._forces)
 
     def command(self, width_m: float, force_n: float, current_q: float) -> None:
         prm = self.params
@@ -168,28 +174,34 @@ class JawServo:
     def settled_setpoint(self) -> bool:
         return abs(self._setpoint - self._target_q) < 1e-12
 
-    def step(self, q: np.ndarray, qd: np.ndarray, dt: float) -> np.ndarray:
-        """Jaw forces (+ closes) for joint positions ``q`` and speeds ``qd`` of jaws A and B."""
+    def step(self, q: Sequence[float], qd: Sequence[float], dt: float) -> tuple[float, float]:
+        """Jaw forces (+ closes) for joint positions ``q`` and speeds ``qd`` of jaws A and B.
+
+        Plain floats (two jaws, every physics step: numpy's per-call overhead costs more than the
+        arithmetic), each expression the module docstring's law evaluated per jaw in the order the
+        arrays did it, so the forces are the same doubles."""
         prm = self.params
+        (qa, qb), (va, vb) = q, qd
         ramp = prm.closing_speed_mps / 2.0 * dt
         self._setpoint += max(-ramp, min(ramp, self._target_q - self._setpoint))
         limit = self.force_limit
         lead = limit / prm.kp + prm.windup_margin_m          # anti-windup: just past saturation
-        centre = float(q.mean())
+        centre = (qa + qb) / 2.0
         self._setpoint = min(centre + lead, max(centre - lead, self._setpoint))
-        servo = np.clip(prm.kp * (self._setpoint - q) - prm.kd * qd, -limit, limit)
-        servo *= self._governor(servo, qd)
-        coupling = prm.kc * (q[::-1] - q) + prm.cc * (qd[::-1] - qd)
-        self.forces = servo + coupling
-        return self.forces
+        fa = self._drive(qa, va, limit) + (prm.kc * (qb - qa) + prm.cc * (vb - va))
+        fb = self._drive(qb, vb, limit) + (prm.kc * (qa - qb) + prm.cc * (va - vb))
+        self._forces = (fa, fb)
+        return self._forces
 
-
-    def _governor(self, drive: np.ndarray, qd: np.ndarray) -> np.ndarray:
-        """The motor's speed limit: each jaw's drive fades from full at 1.5 times the jaw speed to none at
-        3 times (on the jaws' common speed instead, they still met at 0.6 m/s and went through the pads)."""
-        v_lim = 1.5 * self.params.closing_speed_mps / 2.0
-        along = np.sign(drive) * qd
-        return np.clip(2.0 - along / v_lim, 0.0, 1.0)
+    def _drive(self, q: float, qd: float, limit: float) -> float:
+        """One jaw's servo force: the clamped position loop, faded by the motor's speed limit: from full at
+        1.5 times the jaw speed to none at 3 times, on the jaw's own speed (on the jaws' common speed
+        instead, they still met at 0.6 m/s and went through the pads)."""
+        prm = self.params
+        drive = min(limit, max(-limit, prm.kp * (self._setpoint - q) - prm.kd * qd))
+        v_lim = 1.5 * prm.closing_speed_mps / 2.0
+        along = (1.0 if drive > 0.0 else -1.0 if drive < 0.0 else 0.0) * qd      # np.sign(drive) * qd
+        return drive * min(1.0, max(0.0, 2.0 - along / v_lim))
 
 
 class ParallelJawModel:
@@ -212,6 +224,7 @@ class ParallelJawModel:
         self.servo = JawServo(self.params)
         self.body = self._build(mounted_pose(world, mount, offset))
         self.jaw_links = (self.JAW_A, self.JAW_B)
+        self._jaw_list = list(self.jaw_links)
         self._mount = weld(self.world.client, self.body, mount, offset)
         world.add_step_hook(self._on_step)
 
@@ -286,9 +299,9 @@ class ParallelJawModel:
         self.servo.hold(float(q.mean()))
 
     def _on_step(self, world: SimWorld) -> None:
-        q, qd = self.joint_state()
-        forces = self.servo.step(q, qd, world.dt)
-        p.setJointMotorControlArray(self.body, list(self.jaw_links), p.TORQUE_CONTROL, forces=forces.tolist(),
+        (qa, va, *_), (qb, vb, *_) = p.getJointStates(self.body, self._jaw_list, physicsClientId=world.client)
+        forces = self.servo.step((qa, qb), (va, vb), world.dt)
+        p.setJointMotorControlArray(self.body, self._jaw_list, p.TORQUE_CONTROL, forces=list(forces),
                                     physicsClientId=world.client)
 
     # ---- state for sensors, tests and the tool frame ------------------------------------------
