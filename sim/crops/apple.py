@@ -73,8 +73,8 @@ import pybullet as p
 
 from harvest_bt.sim import props
 from harvest_bt.sim.grippers.four_finger import SkinContact
-from harvest_bt.sim.crops.common import (closer_than, distance, disturbance_ranges, draw, field_of, grasp_centre,
-                                         points_near)
+from harvest_bt.sim.crops.common import (disturbance_ranges, distance, draw, field_of, grasp_centre, points_near,
+                                         tie_safe)
 from harvest_bt.sim.world import FruitTruth, SimWorld
 from harvest_bt.typecheck import dataclass_from_mapping
 
@@ -255,9 +255,9 @@ class _Effectors:
 
     def within(self, index: int, point: Sequence[float], limit: float) -> bool:
         """``np.linalg.norm(tcp - point) < limit`` for effector ``index``'s frame, from the plain floats
-        unless the distance is a hair from the limit (``closer_than``)."""
-        return closer_than(distance(self.centres[index], point), limit,
-                           lambda: float(np.linalg.norm(self.frames[index][1] - np.asarray(point))))
+        unless the distance is a hair from the limit (``tie_safe``)."""
+        return tie_safe(distance(self.centres[index], point), (limit,),
+                        lambda: np.linalg.norm(self.frames[index][1] - np.asarray(point))) < limit
 
 
 def twist_angle(rest: Sequence[float], now: Sequence[float]) -> float:

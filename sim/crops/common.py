@@ -61,21 +61,22 @@ def points_near(points: Sequence[tuple[float, float, float]], centres: Sequence[
 
 
 NEAR_TIE_M = 1e-9
-"""How near its limit a plain-float distance must lie for ``closer_than`` to ask for the numpy one: plain
+"""How near a limit a plain-float distance must lie for ``tie_safe`` to ask for the numpy one: plain
 sums and numpy's (BLAS, with fused multiply-adds) differ by a few units in the last place, about 1e-16 m
 for the lengths here."""
 
 
-def distance(a: Sequence[float], b: Sequence[float]) -> float:
-    """|a - b| of two 3-vectors, in plain floats."""
+def distance(a: Sequence[float], b: Sequence[float] = (0.0, 0.0, 0.0)) -> float:
+    """|a - b| of two 3-vectors (|a| without ``b``), in plain floats."""
     dx, dy, dz = a[0] - b[0], a[1] - b[1], a[2] - b[2]
     return math.sqrt(dx * dx + dy * dy + dz * dz)
 
 
-def closer_than(plain: float, limit: float, exact: Callable[[], float]) -> bool:
-    """``exact() < limit``, where ``exact`` computes the (numpy) distance a model compares with ``limit``
-    and ``plain`` is the same distance in plain floats: decided from ``plain`` unless it lies within
-    ``NEAR_TIE_M`` of the limit, where only ``exact`` can say (so the outcome is always ``exact``'s)."""
-    if abs(plain - limit) > NEAR_TIE_M:
-        return plain < limit
-    return bool(exact() < limit)
+def tie_safe(plain: float, limits: Sequence[float], exact: Callable[[], float]) -> float:
+    """A distance that compares with each of ``limits`` as ``exact()`` does: ``plain`` (the distance in
+    plain floats) unless it lies within ``NEAR_TIE_M`` of one of them, else ``exact()`` (the numpy figure
+    the model has always compared). Only for comparing with those limits: its last bits may be plain's."""
+    for limit in limits:
+        if abs(plain - limit) <= NEAR_TIE_M:
+            return float(exact())
+    return plain

@@ -88,7 +88,8 @@ import pybullet as p
 
 from harvest_bt.sim import props
 from harvest_bt.sim.grippers.swing_cutter import BladeSweep
-from harvest_bt.sim.crops.common import disturbance_ranges, draw, field_of, grasp_centre, points_near
+from harvest_bt.sim.crops.common import (disturbance_ranges, distance, draw, field_of, grasp_centre, points_near,
+                                         tie_safe)
 from harvest_bt.sim.world import FruitTruth, SimWorld
 from harvest_bt.typecheck import dataclass_from_mapping
 
@@ -431,7 +432,9 @@ class SweetPepperPlant:
         self._check_break(fruit)
         if fruit.attach is None:
             return
-        displacement = float(np.linalg.norm(np.array(node_pos) - fruit.node_rest))   # node_displacement(fruit)
+        threshold = self.params.shake_threshold_mm / 1000.0
+        displacement = tie_safe(distance(node_pos, fruit.node_rest.tolist()), (0.001, threshold, threshold / 2.0),
+                                lambda: np.linalg.norm(np.array(node_pos) - fruit.node_rest))  # node_displacement
         self._check_shake(fruit, displacement)
         quiet = not is_near and displacement < 0.001 and self._at_rest(fruit)
         fruit.quiet_steps = fruit.quiet_steps + 1 if quiet else 0
@@ -464,14 +467,17 @@ class SweetPepperPlant:
 
     def _at_rest(self, fruit: PepperFruit) -> bool:
         lin, ang = p.getBaseVelocity(fruit.truth.body, physicsClientId=self.world.client)
-        return float(np.linalg.norm(lin)) < 0.005 and float(np.linalg.norm(ang)) < 0.05
+        return (tie_safe(distance(lin), (0.005,), lambda: np.linalg.norm(lin)) < 0.005
+                and tie_safe(distance(ang), (0.05,), lambda: np.linalg.norm(ang)) < 0.05)
 
     def _check_shake(self, fruit: PepperFruit, displacement: float) -> None:
+        """``displacement`` only compares with the thresholds (``tie_safe``); the event reports numpy's."""
         threshold = self.params.shake_threshold_mm / 1000.0
         if not fruit.shook and displacement > threshold:
             fruit.shook = True
             fruit.truth.extra["plant_shook"] = fruit.truth.extra.get("plant_shook", 0) + 1
-            self.world.emit("plant_shook", fruit=fruit.truth.fruit_id, displacement_mm=round(1000.0 * displacement, 2))
+            self.world.emit("plant_shook", fruit=fruit.truth.fruit_id,
+                            displacement_mm=round(1000.0 * self.node_displacement(fruit), 2))
         elif fruit.shook and displacement < threshold / 2.0:
             fruit.shook = False
 
