@@ -38,6 +38,14 @@ Departures from the paper, on by default (parameters; ``share_min: 0``, ``balanc
   fruit 1.5 mm off axis l passes T_crit = 3 (a sixth of the mission's firings, all followed by a
   needless release), although the pad holds it well; a fruit that is really off fires at first
   contact as before.
+* ``yield_closure_m`` (uneven, from the fruit's response): a hanging fruit off the centre line is
+  pushed aside by the first fingers that meet it, with a tenth of a newton, far too little for
+  eq. 2, and either slides out or is centred by the pads, its peduncle bent by the offset. Uneven
+  also fires when the pads have closed this far since the first touch (``touch_n`` on a finger)
+  while F_eq is still under ``yield_force_n``: a fruit that is squeezed, not pushed, builds that
+  force within a millimetre or two. The move is as long as that closure (how far the fruit was
+  pushed) instead of ``uneven_distance_m``, towards the fingers that carried the load over it.
+  Needs the gripper's stepper position (the ``gripper`` capability).
 * ``frames``: a criterion must hold on that many consecutive frames (rejects one noisy frame).
 * ``min_force_n``: no check below this F_eq.
 
@@ -87,6 +95,12 @@ class EvaluateCriteriaParams:
     """eq. 2 over the finger loads divided by their centred-grasp shares (false: raw SF^k, the paper)."""
     share_min: float = 0.25
     """Load-share uneven check: fires when min n_k < share_min * max n_k (0: off, the paper)."""
+    yield_closure_m: float = 0.002
+    """Uneven fires once the pads closed this far since the first touch with F_eq under ``yield_force_n`` (0: off)."""
+    yield_force_n: float = 0.5
+    """F_eq under which the closing pads push the fruit rather than squeeze it (N)."""
+    touch_n: float = 0.3
+    """A finger touches the fruit once its total force SF^k reaches this (N)."""
     share_load_n: float = 2.0
     """The load-share check needs at least this total force on the most loaded finger (N): a fruit 1-2 mm
     high is first pressed by finger 1 alone, onto its stem's tension, until the others touch."""
@@ -94,8 +108,9 @@ class EvaluateCriteriaParams:
     def __post_init__(self) -> None:
         if self.t_crit <= 0 or self.f_crit <= 0 or self.frames < 1 or self.row_pitch_m <= 0:
             raise ValueError("t_crit, f_crit and row_pitch_m must be positive and frames at least 1")
-        if self.offset_limit_m < 0:
-            raise ValueError("offset_limit_m must not be negative")
+        if self.offset_limit_m < 0 or self.yield_closure_m < 0 or self.touch_n <= 0 or self.yield_force_n <= 0:
+            raise ValueError("offset_limit_m and yield_closure_m must not be negative, touch_n and yield_force_n "
+                             "must be positive")
 
 
 @register_leaf("evaluate_criteria")
@@ -131,13 +146,23 @@ class EvaluateCriteria(Leaf):
     )
     requires = ("tactile",)
 
+    @classmethod
+    def capabilities(cls, params: EvaluateCriteriaParams) -> tuple[str, ...]:
+        return ("tactile", "gripper") if params.yield_closure_m > 0 else ("tactile",)
+
     def bind(self, ctx: Any) -> None:
         self.frames = FrameReader(ctx.driver("tactile"))
+        self.gripper = ctx.driver("gripper") if self.params.yield_closure_m > 0 else None
+        if self.gripper is not None:        # stepper steps per metre of radial pad travel
+            self._steps_per_m = (self.gripper.steps_for_width(0.02) - self.gripper.steps_for_width(0.04)) / 0.01
         self._weights = np.asarray(EQ4_WEIGHTS, dtype=float)
 
     def initialise(self) -> None:
         self.frames.reset()
         self._streak = {"offset": 0, "uneven": 0}
+        self._first_touch: int | None = None      # stepper position when the first finger touched
+        self._pushed = np.zeros(3)                # finger loads summed over the frames since then
+        self._closure = 0.0
         self._last: tuple[np.ndarray, np.ndarray, float] | None = None
         self.write("secure", False)
         self.write("force_ref", self.params.f_ref)
@@ -164,8 +189,10 @@ class EvaluateCriteria(Leaf):
     def _fired(self, moments: np.ndarray, diffs: np.ndarray, f_eq: float, data: np.ndarray) -> str | None:
         """Which criterion fires on this frame (after the gate and the consecutive-frame rule)."""
         gated = f_eq < self.params.min_force_n
+        self._closure = self._yield_closure(f_eq)
+        pushed = self._closure >= self.params.yield_closure_m > 0
         now = {"offset": not gated and self._offset_fires(moments, data),
-               "uneven": not gated and (float(diffs.max()) > self.params.f_crit or self._share_fires())}
+               "uneven": not gated and (float(diffs.max()) > self.params.f_crit or self._share_fires() or pushed)}
         for name, firing in now.items():
             self._streak[name] = self._streak[name] + 1 if firing else 0
         for name in ("offset", "uneven"):
@@ -179,6 +206,19 @@ class EvaluateCriteria(Leaf):
         if self.params.offset_limit_m > 0 and over.any():
             over &= np.abs(load_centroids(data, self.params.row_pitch_m)) > self.params.offset_limit_m
         return bool(over.any())
+
+    def _yield_closure(self, f_eq: float) -> float:
+        """How far the pads closed (m) since the first finger touched, while F_eq stayed under yield_force_n."""
+        if self.gripper is None:
+            return 0.0
+        if self._first_touch is None:
+            if float(self._totals.max()) < self.params.touch_n:
+                return 0.0
+            self._first_touch = self.gripper.position_steps()
+        self._pushed += self._totals
+        if f_eq >= self.params.yield_force_n:
+            return 0.0
+        return (self.gripper.position_steps() - self._first_touch) / self._steps_per_m
 
     def _differences(self, data: np.ndarray) -> np.ndarray:
         """dF^k of eq. 2, over raw or balanced finger loads (see the module docstring)."""
@@ -199,13 +239,21 @@ class EvaluateCriteria(Leaf):
         if fired == "offset":
             move = offset_reposition(data, moments, self.params.row_pitch_m, self.params.offset_estimate)
         else:
-            move = uneven_reposition(data, self.params.uneven_distance_m, self.params.finger_angles_deg)
+            move = self._uneven_move(data)
         self.write("force_ref", 0.0)
         self.write("criterion", fired)
         self.write("reposition", move)
         self.emit("criteria", fired=fired, T=_rounded(moments), dF=_rounded(diffs), F_eq=round(f_eq, 4),
                   reposition=[round(v, 5) for v in move])
         return self.failed(f"{fired} criterion fired at F_eq {f_eq:.2f} N")
+
+    def _uneven_move(self, data: np.ndarray) -> list[float]:
+        """Section 3.3's uneven move: after a push, as far as the fruit was pushed, towards the fingers that
+        pushed it (their loads summed over the push); otherwise ``uneven_distance_m`` by this frame."""
+        prm = self.params
+        if self._closure >= prm.yield_closure_m > 0:
+            return uneven_reposition(self._pushed[:, None, None], self._closure, prm.finger_angles_deg)
+        return uneven_reposition(data, prm.uneven_distance_m, prm.finger_angles_deg)
 
     def _secured(self) -> Status:
         moments, diffs, f_eq = self._last if self._last is not None else (np.zeros(3), np.zeros(3), 0.0)

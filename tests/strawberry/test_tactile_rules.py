@@ -3,7 +3,8 @@
 import numpy as np
 import pytest
 
-from harvest_bt.behaviours.grasp.tactile import finger_directions, offset_reposition, uneven_reposition
+from harvest_bt.behaviours.grasp.evaluate_criteria import EvaluateCriteria, EvaluateCriteriaParams
+from harvest_bt.behaviours.grasp.tactile import finger_directions, load_centroids, offset_reposition, uneven_reposition
 from harvest_bt.behaviours.regulate.pps_forces import offset_moments
 
 
@@ -39,3 +40,21 @@ def test_uneven_moves_away_from_the_unloaded_finger():
     both = np.array(uneven_reposition(_frame(fingers=(3.0, 0.0, 0.0)), 0.006))
     assert both == pytest.approx([0.006, 0.0, 0.0])                  # between two idle fingers: straight to 1
     assert uneven_reposition(_frame(fingers=(1.0, 0.7071, 0.7071)), 0.006) == pytest.approx([0.0, 0.0, 0.0])
+
+
+def test_load_centroids_are_signed_distances_from_axis_l():
+    frame = _frame([0, 0, 1, 1, 0, 0], fingers=(2.0, 1.0, 1.0))
+    frame[1] = _frame([1, 0, 0, 0, 0, 0])[1]             # finger 2 loaded at the fingertip row
+    assert load_centroids(frame, 0.005) * 1000 == pytest.approx([0.0, -12.5, 0.0])
+
+
+@pytest.mark.parametrize("rows, limit_m, fires", [
+    ([0, 0, 1, 3, 0, 0], 0.0025, False),   # T = 6 at 8 N, but the load sits 1.25 mm off axis l: held
+    ([0, 0, 1, 3, 0, 0], 0.0, True),       # the paper's eq. 1 alone fires on it
+    ([0, 0, 0, 1, 3, 0], 0.0025, True),    # 6.25 mm off: fires
+])
+def test_the_offset_criterion_needs_the_load_off_axis_l_not_only_a_large_moment(rows, limit_m, fires):
+    leaf = EvaluateCriteria("criteria", params=EvaluateCriteriaParams(offset_limit_m=limit_m))
+    frame = _frame(rows, fingers=(8.0, 6.0, 6.0))
+    assert np.abs(offset_moments(frame)).max() > 3.0
+    assert leaf._offset_fires(offset_moments(frame), frame) is fires
