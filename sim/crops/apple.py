@@ -350,17 +350,18 @@ class AppleBranch:
     def _update(self, fruit: Fruit, effectors: _Effectors) -> None:
         cid = self.world.client
         pos, orn = p.getBasePositionAndOrientation(fruit.truth.body, physicsClientId=cid)
+        load = psi = 0.0
         if fruit.junction is not None:
             self._yield(fruit, pos, effectors)
             self._place_leaf(fruit, pos, effectors)
-            torque = self._torsion(fruit, orn)
-            self._check_detach(fruit, torque)
+            psi = self._torsion(fruit, orn)
+            load = self._check_detach(fruit, abs(fruit.torsion_k * psi))
         self._check_leaf_stem(fruit)
         self._check_bruise(fruit)
         if fruit.junction is None:
             self._check_landing(fruit, np.array(pos))
         elif not any(effectors.within(i, pos, self.params.wake_radius_m) for i in range(len(effectors.centres))):
-            fruit.awake = self._loaded(fruit)
+            fruit.awake = self._overloaded(fruit, load, fruit.torsion_k * abs(psi))   # what _loaded would read
 
     def _loaded(self, fruit: Fruit) -> bool:
         """Is the junction carrying more than 1.5 times the fruit's weight, or a twist above 5 % of its strength?"""
@@ -368,8 +369,11 @@ class AppleBranch:
             return False
         orn = p.getBasePositionAndOrientation(fruit.truth.body, physicsClientId=self.world.client)[1]
         torque = fruit.torsion_k * abs(twist_angle(fruit.rest_orientation, orn))
-        return (self._junction_load(fruit) > 1.5 * fruit.mass * 9.81
-                or torque > 0.05 * twist_strength(fruit.stem_diameter_mm))
+        return self._overloaded(fruit, self._junction_load(fruit), torque)
+
+    def _overloaded(self, fruit: Fruit, load: float, torque: float) -> bool:
+        """``_loaded`` for a junction load (N) and twist moment (N m) already read this step."""
+        return load > 1.5 * fruit.mass * 9.81 or torque > 0.05 * twist_strength(fruit.stem_diameter_mm)
 
     def _yield(self, fruit: Fruit, centre: Sequence[float], effectors: _Effectors) -> None:
         """Move the junction once an effector arrives (approach and lateral offsets)."""
@@ -392,7 +396,7 @@ class AppleBranch:
         fruit.offset_done = ramp >= 1.0
 
     def _torsion(self, fruit: Fruit, orn: tuple) -> float:
-        """Apply the stem's torsion spring for the next step; return its moment T (N m).
+        """Apply the stem's torsion spring for the next step; return the twist psi (rad; T = |k_t psi|).
 
         The spin is numpy's dot product (BLAS, which fuses multiply-adds: a plain-float sum differs in
         the last bit and the torque would with it); the rest is scalar arithmetic."""
@@ -404,12 +408,13 @@ class AppleBranch:
         moment = fruit.torsion_k * psi
         scale = -(moment + fruit.torsion_c * spin)
         p.applyExternalTorque(fruit.truth.body, -1, [scale * a for a in axis], p.WORLD_FRAME, physicsClientId=cid)
-        return abs(moment)
+        return psi
 
-    def _check_detach(self, fruit: Fruit, torque: float) -> None:
+    def _check_detach(self, fruit: Fruit, torque: float) -> float:
+        """Detach the fruit if the junction's load and the twist moment break it; return the load (N)."""
         load = self._junction_load(fruit)
         if detach_index(load, torque, fruit.stem_diameter_mm) < 1.0:
-            return
+            return load
         p.removeConstraint(fruit.junction, physicsClientId=self.world.client)
         fruit.junction = None
         fruit.truth.attached = False
@@ -418,6 +423,7 @@ class AppleBranch:
         fruit.truth.extra.update(detach_force_n=load, detach_torque_nm=torque, detach_cause=cause)
         self.world.emit("detach", fruit=fruit.truth.fruit_id, force_n=round(load, 4), torque_nm=round(torque, 5),
                         cause=cause)
+        return load
 
     # ---- the interfering leaf -------------------------------------------------------------------
     def _place_leaf(self, fruit: Fruit, centre: Sequence[float], effectors: _Effectors) -> None:
