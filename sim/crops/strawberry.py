@@ -58,7 +58,7 @@ Events (``world.emit``): ``detach`` (fruit, force_n, bend_deg), ``damage`` (frui
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -66,7 +66,8 @@ import numpy as np
 import pybullet as p
 
 from harvest_bt.sim import props
-from harvest_bt.sim.crops.common import disturbance_ranges, draw, field_of, grasp_centre, points_near
+from harvest_bt.sim.crops.common import (disturbance_ranges, distance, draw, field_of, grasp_centre, points_near,
+                                         tie_safe)
 from harvest_bt.sim.world import FruitTruth, SimWorld
 from harvest_bt.typecheck import dataclass_from_mapping
 
@@ -193,6 +194,31 @@ class Watched:
     tcp_local: np.ndarray
 
 
+class _Effectors:
+    """The watched effectors in one step: grasp centres in plain floats, their numpy frames
+    ``(tcp, rotation)`` (``StrawberryPlant._effector_frames``) built only when a check needs them."""
+
+    def __init__(self, plant: StrawberryPlant, poses: list[tuple[tuple, tuple]],
+                 centres: list[tuple[float, float, float]]) -> None:
+        self._plant, self._poses, self.centres = plant, poses, centres
+        self._frames: list[tuple[np.ndarray, np.ndarray]] | None = None
+
+    @property
+    def frames(self) -> list[tuple[np.ndarray, np.ndarray]]:
+        if self._frames is None:
+            self._frames = self._plant._effector_frames(self._poses)
+        return self._frames
+
+    def within(self, index: int, point: Sequence[float], limit: float) -> bool:
+        """``np.linalg.norm(tcp - point) < limit`` for effector ``index``, as the arrays decide it: in
+        plain floats unless the distance lies a hair from the limit (``tie_safe``)."""
+        return tie_safe(distance(self.centres[index], point), (limit,),
+                        lambda: np.linalg.norm(self.frames[index][0] - np.array(point))) < limit
+
+    def any_within(self, point: Sequence[float], limit: float) -> bool:
+        return any(self.within(i, point, limit) for i in range(len(self.centres)))
+
+
 class StrawberryPlant:
     """The built row: fruits, crate and the per-step model. Build it with :func:`build`."""
 
@@ -217,13 +243,15 @@ class StrawberryPlant:
         return self.fruits[fruit_id]
 
     # ---- per step -----------------------------------------------------------------------------
+    # The calls made every step pass pybullet positional arguments: it looks keyword arguments up by
+    # name on every call (setJointMotorControl2 0.75 against 0.36 us, getJointState 1.23 against 1.11).
     def _effector_poses(self) -> list[tuple[tuple, tuple]]:
         """(position, rotation matrix as pybullet's row-major 9-tuple) of each watched link frame now."""
         poses = []
         cid = self.world.client
         for w in self.watched:
             if w.link < 0:
-                pos, orn = p.getBasePositionAndOrientation(w.body, physicsClientId=cid)
+                pos, orn = p.getBasePositionAndOrientation(w.body, cid)
             else:
                 st = p.getLinkState(w.body, w.link, physicsClientId=cid)
                 pos, orn = st[4], st[5]
@@ -239,12 +267,13 @@ class StrawberryPlant:
         return frames
 
     def _on_step(self, world: SimWorld) -> None:
+        self._stretch_stems()               # every stem, awake or not, and after its fruit is picked
         poses = self._effector_poses()
-        near = self._near_effector(poses)
+        centres = [grasp_centre(pos, m, w.tcp_local) for w, (pos, m) in zip(self.watched, poses)]
+        near = self._near_effector(centres)
         sweep = world.steps % self.params.sweep_steps == 0
-        frames = None                   # built only when a fruit is awake
+        effectors = None                    # built only when a fruit is awake
         for fruit, is_near in zip(self.fruits, near):
-            self._stretch_stem(fruit)           # every stem, awake or not, and after its fruit is picked
             truth = fruit.truth
             if truth.lost or truth.deposited:
                 continue
@@ -252,56 +281,61 @@ class StrawberryPlant:
                 fruit.awake = is_near or (sweep and self._calyx_load(fruit) > WAKE_LOAD * fruit.mass * 9.81)
                 if not fruit.awake:
                     continue
-            if frames is None:
-                frames = self._effector_frames(poses)
-            self._update(fruit, frames)
+            if effectors is None:
+                effectors = _Effectors(self, poses, centres)
+            self._update(fruit, effectors)
 
-    def _near_effector(self, poses: list) -> list[bool]:
+    def _near_effector(self, centres: list[tuple[float, float, float]]) -> list[bool]:
         """Per fruit: is a watched grasp centre within the wake radius of its rest position? (plain floats)"""
         if self._rest is None or len(self._rest) != len(self.fruits):
             self._rest = [tuple(float(v) for v in f.truth.extra["rest_position"]) for f in self.fruits]
-        centres = [grasp_centre(pos, m, w.tcp_local) for w, (pos, m) in zip(self.watched, poses)]
         return points_near(self._rest, centres, self.params.wake_radius_m)
 
     def _calyx_load(self, fruit: Fruit) -> float:
-        state = p.getConstraintState(fruit.calyx, physicsClientId=self.world.client)
+        state = p.getConstraintState(fruit.calyx, self.world.client)
         return float(math.sqrt(state[0] ** 2 + state[1] ** 2 + state[2] ** 2))
 
-    def _update(self, fruit: Fruit, frames: list) -> None:
-        cid = self.world.client
-        pos, orn = p.getBasePositionAndOrientation(fruit.truth.body, physicsClientId=cid)
-        centre = np.array(pos)
+    def _update(self, fruit: Fruit, effectors: _Effectors) -> None:
+        pos, orn = p.getBasePositionAndOrientation(fruit.truth.body, self.world.client)
         if fruit.calyx is not None:
-            self._yield(fruit, centre, frames)
+            self._yield(fruit, pos, effectors)
             self._check_detach(fruit, orn)
         self._check_grip(fruit)
         if fruit.calyx is None:
-            self._check_landing(fruit, centre)
-        elif not any(np.linalg.norm(tcp - centre) < self.params.wake_radius_m for tcp, _ in frames):
+            self._check_landing(fruit, np.array(pos))
+        elif not effectors.any_within(pos, self.params.wake_radius_m):
             fruit.awake = self._calyx_load(fruit) > WAKE_LOAD * fruit.mass * 9.81
 
-    def _stretch_stem(self, fruit: Fruit) -> None:
-        """The stem's axial behaviour on its prismatic joint (x < 0 stretched, x > 0 shortened).
+    def _stretch_stems(self) -> None:
+        """The stem's axial behaviour on its prismatic joint (x < 0 stretched, x > 0 shortened), for every stem.
 
         Stretched, a spring: a motor back towards the rest length whose force is capped at k |x| (the
         solver treats it implicitly, so it stays stable on a 2 g rod at 240 Hz, where an explicit force
         -k x is not; under a steady load it settles where the load equals k |x|). Shortened, nothing:
         a lifted fruit's stem buckles and bows instead of pushing the fruit away (a rigid rod could
         only shorten by swinging it sideways, along the fingers).
-        """
-        cid, prm = self.world.client, self.params
-        x = p.getJointState(fruit.stem, fruit.spring, physicsClientId=cid)[0]
-        stretch = max(-x, 0.0)
-        p.setJointMotorControl2(fruit.stem, fruit.spring, p.VELOCITY_CONTROL,
-                                targetVelocity=stretch * prm.stem_stiffness_n_m / STEM_DAMPING_NS_M,
-                                force=prm.stem_stiffness_n_m * stretch, physicsClientId=cid)
 
-    def _yield(self, fruit: Fruit, centre: np.ndarray, frames: list) -> None:
+        Every stem's command is sent every step: a stretched stem's length never came back to the
+        same double two steps running (0 of 52 k in the bench swing), so skipping unchanged commands
+        would save nothing there. The arguments after the force are pybullet's defaults (only the
+        velocity gain, 1.0, acts in velocity control).
+        """
+        cid, k = self.world.client, self.params.stem_stiffness_n_m
+        joint_state, motor, mode = p.getJointState, p.setJointMotorControl2, p.VELOCITY_CONTROL
+        for fruit in self.fruits:
+            stem, joint = fruit.stem, fruit.spring
+            stretch = -joint_state(stem, joint, cid)[0]
+            if 0.0 > stretch:               # max(-x, 0.0), which keeps -0.0 as it is
+                stretch = 0.0
+            motor(stem, joint, mode, 0.0, stretch * k / STEM_DAMPING_NS_M, k * stretch, 0.1, 1.0, -1.0, cid)
+
+    def _yield(self, fruit: Fruit, centre: Sequence[float], effectors: _Effectors) -> None:
         """Move the hanging point H once an effector arrives (approach and lateral offsets)."""
         now = self.world.time
         if fruit.offset_start is None:
-            for tcp, rot in frames:
-                if np.linalg.norm(tcp - centre) < self.params.offset_trigger_m:
+            for i in range(len(effectors.centres)):
+                if effectors.within(i, centre, self.params.offset_trigger_m):
+                    rot = effectors.frames[i][1]
                     approach, lateral, angle = fruit.offset_local
                     side = math.cos(angle) * rot[:, 0] + math.sin(angle) * rot[:, 1]
                     fruit.offset_start, fruit.offset_delta = now, approach * rot[:, 2] + lateral * side
@@ -460,7 +494,7 @@ def _add_stem(world: SimWorld, hang: np.ndarray, length: float, radius: float, p
 
     One multibody in reduced coordinates, its base fixed at H: link 0 a massless pivot on a ball joint
     at H, link 1 the rod on a prismatic joint along the pivot's axis. The plant model drives that joint
-    as the stem's axial behaviour (``StrawberryPlant._stretch_stem``): elastic in tension, free to
+    as the stem's axial behaviour (``StrawberryPlant._stretch_stems``): elastic in tension, free to
     shorten (a slender stem buckles and bows) when the fruit is lifted. Bodies tied by point
     constraints instead sag by centimetres under a few newtons, as the solver pleases. The rod has a
     collision shape for the planner's copy (which excludes it with its fruit on the final approach);
