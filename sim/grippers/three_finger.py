@@ -320,6 +320,16 @@ class ThreeFingerGripperModel:
         return [cp for cp in p.getContactPoints(bodyA=self.body, linkIndexA=self.finger_links[finger],
                                                 physicsClientId=self.world.client) if cp[2] != self.body]
 
+    def finger_contact_points(self) -> list[list[tuple]]:
+        """``contact_points(k)`` of every finger from one query: the gripper's points, split by link in
+        the order pybullet lists them (the order its per-link query keeps)."""
+        per_link: dict[int, list[tuple]] = {link: [] for link in self.finger_links}
+        for cp in p.getContactPoints(bodyA=self.body, physicsClientId=self.world.client):
+            points = per_link.get(cp[3])
+            if points is not None and cp[2] != self.body:
+                points.append(cp)
+        return [per_link[link] for link in self.finger_links]
+
     def link_frame(self, finger: int) -> tuple[np.ndarray, np.ndarray]:
         """World position and rotation of finger ``finger``'s link frame (+x inwards, +z along the finger)."""
         st = p.getLinkState(self.body, self.finger_links[finger], physicsClientId=self.world.client)

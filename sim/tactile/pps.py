@@ -109,15 +109,21 @@ class PPSModel:
 
     # ---- the diffusion model ------------------------------------------------------------------
     def clean_frame(self) -> np.ndarray:
-        """The noise-free frame from the current contacts (newtons, shape (3, 6, 4))."""
+        """The noise-free frame from the current contacts (newtons, shape (3, 6, 4)).
+
+        One contact query for the three fingers; a finger without contacts reads zero."""
         frame = np.zeros(PPS_SHAPE)
-        for k in range(PPS_SHAPE[0]):
-            frame[k] = self.finger_patch(k)
+        for k, points in enumerate(self.gripper.finger_contact_points()):
+            if points:
+                frame[k] = self.finger_patch(k, points)
         return frame
 
-    def pad_coordinates(self, finger: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(s, u, force along the closing axis) of each contact point of a finger, in pad coordinates."""
-        points = self.gripper.contact_points(finger)
+    def pad_coordinates(self, finger: int, points: list[tuple] | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(s, u, force along the closing axis) of each contact point of a finger, in pad coordinates.
+
+        ``points``: the finger's contact points if already queried (``contact_points(finger)`` if None)."""
+        if points is None:
+            points = self.gripper.contact_points(finger)
         if not points:
             return np.zeros(0), np.zeros(0), np.zeros(0)
         origin, rot = self.gripper.link_frame(finger)
@@ -133,9 +139,10 @@ class PPSModel:
         force = np.maximum(0.0, np.array(traction) @ closing)
         return s, u, force
 
-    def finger_patch(self, finger: int) -> np.ndarray:
-        """The 6 x 4 clean reading of one finger: the total normal force spread as the foam diffuses it."""
-        s, u, force = self.pad_coordinates(finger)
+    def finger_patch(self, finger: int, points: list[tuple] | None = None) -> np.ndarray:
+        """The 6 x 4 clean reading of one finger: the total normal force spread as the foam diffuses it
+        (``points`` as for ``pad_coordinates``)."""
+        s, u, force = self.pad_coordinates(finger, points)
         total = float(force.sum())
         if total <= 0.0:
             return np.zeros(PPS_SHAPE[1:])

@@ -80,3 +80,18 @@ def test_row_one_is_the_fingertip():
     rows = np.sum([d.sum(axis=(0, 2)) for d in loaded], axis=0)
     assert rows[:3].sum() > 2.0 * rows[3:].sum()
     assert math.isclose(scene.fruit.truth.extra["approach_offset_mm"], 10.0)
+
+
+def test_one_contact_query_lists_each_fingers_points_as_the_per_finger_query_does():
+    """clean_frame reads the three fingers from one query (finger_contact_points): the same points, in
+    the same order (so the same sums), as contact_points(k) per finger, through a grasp."""
+    scene = grasp_scene(seed=3)
+    pre_position(scene)
+    model = scene.gripper.model
+    touching = set()
+    for _ in range(12):                 # the pads touch after about 1.6 s, 4 points each by 3 s
+        regulate(scene, 6.0, 0.4)
+        split = model.finger_contact_points()
+        assert split == [model.contact_points(k) for k in range(3)]
+        touching.update(k for k, points in enumerate(split) if points)
+    assert touching == {0, 1, 2}
