@@ -63,13 +63,19 @@ subtrees:
                             retract_m: $detach_retract_m, retract_speed_m_s: 0.1}   # yaw: bend sideways when pitch is blocked
           policy: one
           name: detach
-        - deposit: {crop: strawberry, target: "{target}"}
+        - selector:
+            - deposit: {crop: strawberry, target: "{target}"}
+            - sequence:                  # stopped on the way (a protective stop): back out, plan again
+                - back_out: {seconds: 0.5}
+                - deposit: {crop: strawberry, target: "{target}"}
+          name: deposit_or_again
 
   give_up_fruit:                         # remember the fruit and why, let go, back off, go home, go on
     root:
       sequence:
         - skip_target: {target: "{target}", skipped: "{skipped}"}
         - force_success: {release: {}}
+        - force_success: {back_out: {seconds: 0.5}}   # the way it came: out of a contact that stopped it
         - force_success: {retract: {distance_m: 0.05}}
         - force_success: {home: {}}      # a clear start for the next fruit's plan
 

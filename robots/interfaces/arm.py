@@ -119,6 +119,13 @@ class Arm(ABC):
         """Rotate the tool by ``angle`` rad about ``axis`` (tool frame) through the TCP at ``speed`` rad/s."""
 
     @abstractmethod
+    def retreat(self, seconds: float) -> int:
+        """Go back the way the arm came: along the joint path of its last ``seconds`` of motion, in
+        reverse, at most to where that motion began. Meant for after a protective stop: a contact
+        the arm is in when the retreat starts does not stop it unless it presses harder. Returns the
+        motion id; fails at once if the arm has not moved."""
+
+    @abstractmethod
     def status(self) -> MotionStatus:
         """The state of the latest motion command."""
 

@@ -12,7 +12,9 @@ A motion fails, with a reason naming what happened, when:
 * a waypoint lies beyond a joint limit, or a Cartesian pose needs a joint beyond its limit;
 * a Cartesian pose is out of reach, or the IK branch would jump (a singularity on the line);
 * an arm link presses on anything but its mounted tool (the gripper's own contacts with the fruit
-  and leaves are the gripper's business, not the arm's); the arm then holds where it is;
+  and leaves are the gripper's business, not the arm's); the arm then holds where it is. ``retreat``
+  then backs out along the commanded joint path of the last moves (kept for ``TRAIL_S``), and a
+  contact it starts in stops it only if it presses harder;
 * the arm has not settled on the goal ``settle_timeout`` seconds after the path's end.
 
 A command that fails at once (a bad waypoint, an unreachable line) leaves the arm holding where it
@@ -24,8 +26,9 @@ from __future__ import annotations
 
 import math
 from bisect import bisect_right
+from collections import deque
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -41,6 +44,10 @@ HOME = (0.0, -math.pi / 2, math.pi / 2, -math.pi / 2, -math.pi / 2, 0.0)
 LINE_STEP_M = 0.002
 TURN_STEP_RAD = math.radians(1.0)
 MAX_IK_JUMP_RAD = 0.25
+TRAIL_S = 10.0
+"""How much of the arm's recent motion ``retreat`` can go back along (s of motion)."""
+TRAIL_DT_S = 0.04
+"""Spacing of the kept commanded positions along it."""
 
 
 @dataclass(frozen=True)
@@ -141,6 +148,10 @@ class _Motion:
     progress: float = 0.0
     sampler: _Sampler | None = None
     goal_list: list[float] | None = None
+    retreat: bool = False
+    """A way back (``retreat``): not recorded as a way to go back along."""
+    escape: dict[int, float] = field(default_factory=dict)
+    """Bodies pressed when a retreat started, with the force then: they count only if pressed harder."""
 
     def __post_init__(self) -> None:
         self.sampler = _Sampler(self.path)
@@ -180,6 +191,8 @@ class SimArm(Arm):
         self._next_id = 0
         self._torques = ur5.MAX_TORQUE.tolist()
         self._target: tuple[list[float], list[float]] | None = None   # the motors' targets now
+        self._trail: deque[list[float]] = deque(maxlen=int(TRAIL_S / TRAIL_DT_S))   # commanded q, oldest first
+        self._trail_next = 0.0
         self._command(self._home, np.zeros(6))
         world.add_step_hook(self._on_step)
 
@@ -275,6 +288,22 @@ class SimArm(Arm):
         n = max(1, math.ceil(abs(angle) / TURN_STEP_RAD))
         poses = [start @ _rotation(unit, angle * k / n) for k in range(1, n + 1)]
         return self._start_cartesian(q0, poses, np.full(n, abs(angle) / n / speed), "rotation")
+
+    def retreat(self, seconds: float) -> int:
+        if seconds <= 0.0:
+            return self._fail_now("retreat needs seconds > 0")
+        back = min(len(self._trail), int(round(seconds / TRAIL_DT_S)))
+        if back == 0:
+            return self._fail_now("retreat: the arm has not moved")
+        points = [self._trail.pop() for _ in range(back)]       # newest first: the way back
+        escape = {}
+        for contact in p.getContactPoints(bodyA=self.body, physicsClientId=self.world.client):
+            if contact[2] != self.body:
+                escape[contact[2]] = max(escape.get(contact[2], 0.0), contact[9])
+        path = np.vstack([self.joint_positions(), np.asarray(points)])
+        motion_id = self._start(path, segment_durations(path, self._velocity))
+        self._motion.retreat, self._motion.escape = True, escape
+        return motion_id
 
     def status(self) -> MotionStatus:
         return self._status
@@ -415,6 +444,9 @@ class SimArm(Arm):
         sampler = motion.sampler
         q, qd, motion.progress = sampler.sample(elapsed)
         self._command(q, qd)
+        if not motion.retreat and world.time >= self._trail_next:
+            self._trail.append(list(q))
+            self._trail_next = world.time + TRAIL_DT_S
         collision = self._arm_contact()
         if collision:
             self._finish(MotionState.FAILED, collision)
@@ -442,11 +474,14 @@ class SimArm(Arm):
     def _arm_contact(self) -> str:
         """A reason if an arm link is touching anything but its allowed bodies, else ''."""
         client = self.world.client
+        escape = self._motion.escape if self._motion is not None else {}
         for contact in p.getContactPoints(bodyA=self.body, physicsClientId=client):
             other = contact[2]
             pressing = contact[9] > self.params.contact_force_n or contact[8] < -self.params.contact_tolerance_m
             if other == self.body or other in self._allowed or not pressing:
                 continue
+            if other in escape and contact[9] <= escape[other] + self.params.contact_force_n:
+                continue                                   # backing out of a contact it started in
             return (f"collision: arm link '{self._link_names.get(contact[3], contact[3])}' hit "
                     f"{body_label(self.world, other)} at {np.round(contact[5], 3).tolist()}")
         return ""

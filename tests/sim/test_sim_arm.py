@@ -140,6 +140,30 @@ def test_arm_hitting_an_obstacle_fails_and_halts(world, arm):
     assert np.abs(arm.joint_velocities()).max() < 0.05
 
 
+def test_after_a_protective_stop_the_arm_backs_out_the_way_it_came(world, arm):
+    tcp = arm.tool_pose()[:3, 3]
+    start = arm.joint_positions()
+    p.createMultiBody(0, p.createCollisionShape(p.GEOM_BOX, halfExtents=[0.1, 0.1, 0.02], physicsClientId=world.client),
+                      -1, [tcp[0], tcp[1], tcp[2] - 0.05], physicsClientId=world.client)
+    arm.move_linear((0, 0, -1), 0.3, 0.1)
+    run_until_done(world, arm)
+    stopped = arm.tool_pose()[:3, 3]
+    assert arm.status().reason.startswith("collision")
+    arm.move_linear((0, 0, -1), 0.01, 0.1)                 # pressing on: still stopped at once
+    run_until_done(world, arm)
+    assert arm.status().reason.startswith("collision")
+    arm.retreat(0.2)                                     # 0.2 s of the line at 0.1 m/s: 2 cm up
+    run_until_done(world, arm)
+    assert arm.status().state is MotionState.SUCCEEDED
+    back = arm.tool_pose()[:3, 3]
+    assert 0.015 < back[2] - stopped[2] < 0.025 and np.linalg.norm((back - stopped)[:2]) < 0.002
+    arm.retreat(10.0)                                    # at most to where the motions began
+    run_until_done(world, arm)
+    assert np.abs(arm.joint_positions() - start).max() < 0.01
+    arm.retreat(1.0)
+    assert arm.status().state is MotionState.FAILED and "has not moved" in arm.status().reason
+
+
 def test_stop_halts_the_motion(world, arm):
     arm.follow_trajectory([arm.joint_positions() + 1.0])
     world.step(60)
