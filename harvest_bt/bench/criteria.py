@@ -11,7 +11,9 @@ the plant yields by ``approach_offset_mm`` / ``lateral_offset_mm`` as the grippe
 bench puts the tool on the fruit's rest position (ground truth, the experimenter's), then ticks one
 grasp of Algorithm 1 on the sim robot: pre-close, then ``evaluate_criteria`` beside
 ``fuzzy_regulate`` until a criterion fires or the grasp is secure (12 s at most). The leaves see only
-the PPS, the stepper and the target's radius.
+the PPS, the stepper and the target's radius. A fruit is skipped when the arm cannot reach it from
+the elbow-up pose, or when the bench's unplanned swing there knocked it off or away from the grasp
+centre (it would be a grasp on air, not a correct grasp).
 
 Per set: ``n``; for correct grasps the mean and SD of max F_eq and the false-positive rate (any
 criterion fired); for offset and uneven grasps the detected rate (the expected criterion fired
@@ -87,6 +89,15 @@ def _tool_on_fruit(robot: Any, fruit: Any) -> None:
     world.advance_to(world.time + 0.5)
 
 
+def _between_the_fingers(robot: Any, fruit: Any, within_m: float = 0.02) -> bool:
+    """Is the fruit still on its stem and within ``within_m`` of the grasp centre (ground truth)?"""
+    import pybullet as p
+
+    world = robot.backend.scene.world
+    centre = np.asarray(p.getBasePositionAndOrientation(fruit.truth.body, physicsClientId=world.client)[0])
+    return fruit.truth.attached and float(np.linalg.norm(centre - robot.drivers["gripper"].model.tcp())) < within_m
+
+
 def grasp_once(scenario: str, seed: int, fruit_index: int) -> dict[str, Any] | None:
     """One grasp of Algorithm 1 on ripe fruit ``fruit_index`` of the scenario; None if there is no such fruit."""
     from harvest_bt.loader import load_mission
@@ -105,6 +116,8 @@ def grasp_once(scenario: str, seed: int, fruit_index: int) -> dict[str, Any] | N
         try:
             _tool_on_fruit(robot, fruit)
         except (RuntimeError, StopIteration):          # no elbow-up pose, or the arm hit the plant on the way
+            return {"seed": seed, "fruit": fruit.truth.fruit_id, "unreachable": True}
+        if not _between_the_fingers(robot, fruit):     # the unplanned swing knocked it off on the way
             return {"seed": seed, "fruit": fruit.truth.fruit_id, "unreachable": True}
         with tempfile.TemporaryDirectory() as tmp:
             path = Path(tmp) / "grasp.yaml"
