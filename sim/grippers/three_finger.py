@@ -171,6 +171,8 @@ class SimStepper:
         self._target = self.position
 
     def advance(self, dt: float) -> None:
+        if self._velocity == 0.0 and self._position == self._target:
+            return                          # at rest on the target: the profile below would keep it there
         gap = self._target - self._position
         v, dv = self._velocity, self.max_step_accel * dt
         if abs(gap) < 0.5 and abs(v) <= dv:

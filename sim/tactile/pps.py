@@ -98,8 +98,13 @@ class PPSModel:
 
     def sample(self) -> TactileFrame:
         """Sample a frame now (the step hook calls this at the sensor rate)."""
-        clean = self.clean_frame()
-        noisy = clean + self.world.rng.normal(0.0, self.noise_n, PPS_SHAPE) if self.noise_n > 0 else clean
+        clean, touched = self._clean_frame()
+        if self.noise_n > 0:
+            # numpy draws loc + scale * z, never -0.0 with loc 0.0: an untouched frame's 0.0 + noise is the noise
+            noise = self.world.rng.normal(0.0, self.noise_n, PPS_SHAPE)
+            noisy = clean + noise if touched else noise
+        else:
+            noisy = clean
         frame = TactileFrame(stamp=round(self.world.time, 9), data=noisy, seq=self._seq)
         self._seq += 1
         return frame
@@ -112,11 +117,17 @@ class PPSModel:
         """The noise-free frame from the current contacts (newtons, shape (3, 6, 4)).
 
         One contact query for the three fingers; a finger without contacts reads zero."""
+        return self._clean_frame()[0]
+
+    def _clean_frame(self) -> tuple[np.ndarray, bool]:
+        """(clean frame, whether any finger has a contact point)."""
         frame = np.zeros(PPS_SHAPE)
+        touched = False
         for k, points in enumerate(self.gripper.finger_contact_points()):
             if points:
                 frame[k] = self.finger_patch(k, points)
-        return frame
+                touched = True
+        return frame, touched
 
     def pad_coordinates(self, finger: int, points: list[tuple] | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(s, u, force along the closing axis) of each contact point of a finger, in pad coordinates.
