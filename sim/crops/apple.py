@@ -73,8 +73,7 @@ import pybullet as p
 
 from harvest_bt.sim import props
 from harvest_bt.sim.grippers.four_finger import SkinContact
-from harvest_bt.sim.crops.common import (disturbance_ranges, distance, draw, field_of, grasp_centre, points_near,
-                                         tie_safe)
+from harvest_bt.sim.crops.common import EffectorsNow, disturbance_ranges, draw, field_of, grasp_centre, points_near
 from harvest_bt.sim.world import FruitTruth, SimWorld
 from harvest_bt.typecheck import dataclass_from_mapping
 
@@ -237,29 +236,6 @@ def _frame(world: SimWorld, body: int, link: int) -> tuple[np.ndarray, np.ndarra
     return np.array(pos), np.array(p.getMatrixFromQuaternion(orn)).reshape(3, 3)
 
 
-class _Effectors:
-    """The watched effectors in one step: grasp centres in plain floats, and their numpy frames
-    ``(watched, tcp, rotation)`` (``AppleBranch._effector_frames``) built on first use."""
-
-    def __init__(self, branch: AppleBranch, poses: list[tuple[tuple, tuple]],
-                 centres: list[tuple[float, float, float]]) -> None:
-        self._branch, self._poses, self.centres = branch, poses, centres
-        self.watched = branch.watched[:len(centres)]
-        self._frames: list[tuple[Watched, np.ndarray, np.ndarray]] | None = None
-
-    @property
-    def frames(self) -> list[tuple[Watched, np.ndarray, np.ndarray]]:
-        if self._frames is None:
-            self._frames = self._branch._effector_frames(self._poses)
-        return self._frames
-
-    def within(self, index: int, point: Sequence[float], limit: float) -> bool:
-        """``np.linalg.norm(tcp - point) < limit`` for effector ``index``'s frame, from the plain floats
-        unless the distance is a hair from the limit (``tie_safe``)."""
-        return tie_safe(distance(self.centres[index], point), (limit,),
-                        lambda: np.linalg.norm(self.frames[index][1] - np.asarray(point))) < limit
-
-
 def twist_angle(rest: Sequence[float], now: Sequence[float]) -> float:
     """psi: rotation of the fruit about its own stem axis (body +z) since rest (rad, in (-pi, pi])."""
     _, inv = p.invertTransform([0, 0, 0], rest)
@@ -332,7 +308,7 @@ class AppleBranch:
                 if not fruit.awake:
                     continue
             if effectors is None:
-                effectors = _Effectors(self, poses, centres)
+                effectors = EffectorsNow(centres, lambda: self._effector_frames(poses), tcp_item=1)
             self._update(fruit, effectors)
 
     def _near_effector(self, centres: list[tuple[float, float, float]]) -> list[bool]:
@@ -347,7 +323,7 @@ class AppleBranch:
         state = p.getConstraintState(fruit.junction, physicsClientId=self.world.client)
         return float(math.sqrt(state[0] ** 2 + state[1] ** 2 + state[2] ** 2))
 
-    def _update(self, fruit: Fruit, effectors: _Effectors) -> None:
+    def _update(self, fruit: Fruit, effectors: EffectorsNow) -> None:
         cid = self.world.client
         pos, orn = p.getBasePositionAndOrientation(fruit.truth.body, physicsClientId=cid)
         load = psi = 0.0
@@ -360,7 +336,7 @@ class AppleBranch:
         self._check_bruise(fruit)
         if fruit.junction is None:
             self._check_landing(fruit, np.array(pos))
-        elif not any(effectors.within(i, pos, self.params.wake_radius_m) for i in range(len(effectors.centres))):
+        elif not effectors.any_within(pos, self.params.wake_radius_m):
             fruit.awake = self._overloaded(fruit, load, fruit.torsion_k * abs(psi))   # what _loaded would read
 
     def _loaded(self, fruit: Fruit) -> bool:
@@ -375,7 +351,7 @@ class AppleBranch:
         """``_loaded`` for a junction load (N) and twist moment (N m) already read this step."""
         return load > 1.5 * fruit.mass * 9.81 or torque > 0.05 * twist_strength(fruit.stem_diameter_mm)
 
-    def _yield(self, fruit: Fruit, centre: Sequence[float], effectors: _Effectors) -> None:
+    def _yield(self, fruit: Fruit, centre: Sequence[float], effectors: EffectorsNow) -> None:
         """Move the junction once an effector arrives (approach and lateral offsets)."""
         now = self.world.time
         if fruit.offset_start is None:
@@ -426,11 +402,11 @@ class AppleBranch:
         return load
 
     # ---- the interfering leaf -------------------------------------------------------------------
-    def _place_leaf(self, fruit: Fruit, centre: Sequence[float], effectors: _Effectors) -> None:
+    def _place_leaf(self, fruit: Fruit, centre: Sequence[float], effectors: EffectorsNow) -> None:
         leaf = fruit.leaf
         if leaf is None or leaf.placed:
             return
-        for i, watched in enumerate(effectors.watched):
+        for i, watched in enumerate(self.watched[:len(effectors.centres)]):
             if len(watched.fingers) > leaf.finger and effectors.within(i, centre, self.params.leaf_trigger_m):
                 self._lay_leaf(fruit, watched)
                 return

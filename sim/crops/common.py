@@ -9,6 +9,8 @@ import math
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
+import numpy as np
+
 from harvest_bt.sim.world import SimWorld
 
 def field_of(obj: Any, key: str, default: Any = None) -> Any:
@@ -80,3 +82,29 @@ def tie_safe(plain: float, limits: Sequence[float], exact: Callable[[], float]) 
         if abs(plain - limit) <= NEAR_TIE_M:
             return float(exact())
     return plain
+
+
+class EffectorsNow:
+    """The watched effectors in one physics step: their grasp centres in plain floats, and their numpy
+    frames, built on first use by ``build_frames()`` (each a crop's own tuple, whose item ``tcp_item``
+    is the grasp centre), so a step where no check needs them never builds them."""
+
+    def __init__(self, centres: list[tuple[float, float, float]], build_frames: Callable[[], list],
+                 tcp_item: int) -> None:
+        self.centres, self._build, self._tcp_item = centres, build_frames, tcp_item
+        self._frames: list | None = None
+
+    @property
+    def frames(self) -> list:
+        if self._frames is None:
+            self._frames = self._build()
+        return self._frames
+
+    def within(self, index: int, point: Sequence[float], limit: float) -> bool:
+        """``np.linalg.norm(tcp - point) < limit`` for effector ``index``, as the arrays decide it: in
+        plain floats unless the distance lies a hair from the limit (``tie_safe``)."""
+        return tie_safe(distance(self.centres[index], point), (limit,),
+                        lambda: np.linalg.norm(self.frames[index][self._tcp_item] - np.asarray(point))) < limit
+
+    def any_within(self, point: Sequence[float], limit: float) -> bool:
+        return any(self.within(i, point, limit) for i in range(len(self.centres)))

@@ -66,8 +66,7 @@ import numpy as np
 import pybullet as p
 
 from harvest_bt.sim import props
-from harvest_bt.sim.crops.common import (disturbance_ranges, distance, draw, field_of, grasp_centre, points_near,
-                                         tie_safe)
+from harvest_bt.sim.crops.common import EffectorsNow, disturbance_ranges, draw, field_of, grasp_centre, points_near
 from harvest_bt.sim.world import FruitTruth, SimWorld
 from harvest_bt.typecheck import dataclass_from_mapping
 
@@ -194,31 +193,6 @@ class Watched:
     tcp_local: np.ndarray
 
 
-class _Effectors:
-    """The watched effectors in one step: grasp centres in plain floats, their numpy frames
-    ``(tcp, rotation)`` (``StrawberryPlant._effector_frames``) built only when a check needs them."""
-
-    def __init__(self, plant: StrawberryPlant, poses: list[tuple[tuple, tuple]],
-                 centres: list[tuple[float, float, float]]) -> None:
-        self._plant, self._poses, self.centres = plant, poses, centres
-        self._frames: list[tuple[np.ndarray, np.ndarray]] | None = None
-
-    @property
-    def frames(self) -> list[tuple[np.ndarray, np.ndarray]]:
-        if self._frames is None:
-            self._frames = self._plant._effector_frames(self._poses)
-        return self._frames
-
-    def within(self, index: int, point: Sequence[float], limit: float) -> bool:
-        """``np.linalg.norm(tcp - point) < limit`` for effector ``index``, as the arrays decide it: in
-        plain floats unless the distance lies a hair from the limit (``tie_safe``)."""
-        return tie_safe(distance(self.centres[index], point), (limit,),
-                        lambda: np.linalg.norm(self.frames[index][0] - np.array(point))) < limit
-
-    def any_within(self, point: Sequence[float], limit: float) -> bool:
-        return any(self.within(i, point, limit) for i in range(len(self.centres)))
-
-
 class StrawberryPlant:
     """The built row: fruits, crate and the per-step model. Build it with :func:`build`."""
 
@@ -282,7 +256,7 @@ class StrawberryPlant:
                 if not fruit.awake:
                     continue
             if effectors is None:
-                effectors = _Effectors(self, poses, centres)
+                effectors = EffectorsNow(centres, lambda: self._effector_frames(poses), tcp_item=0)
             self._update(fruit, effectors)
 
     def _near_effector(self, centres: list[tuple[float, float, float]]) -> list[bool]:
@@ -295,7 +269,7 @@ class StrawberryPlant:
         state = p.getConstraintState(fruit.calyx, self.world.client)
         return float(math.sqrt(state[0] ** 2 + state[1] ** 2 + state[2] ** 2))
 
-    def _update(self, fruit: Fruit, effectors: _Effectors) -> None:
+    def _update(self, fruit: Fruit, effectors: EffectorsNow) -> None:
         pos, orn = p.getBasePositionAndOrientation(fruit.truth.body, self.world.client)
         if fruit.calyx is not None:
             self._yield(fruit, pos, effectors)
@@ -329,7 +303,7 @@ class StrawberryPlant:
                 stretch = 0.0
             motor(stem, joint, mode, 0.0, stretch * k / STEM_DAMPING_NS_M, k * stretch, 0.1, 1.0, -1.0, cid)
 
-    def _yield(self, fruit: Fruit, centre: Sequence[float], effectors: _Effectors) -> None:
+    def _yield(self, fruit: Fruit, centre: Sequence[float], effectors: EffectorsNow) -> None:
         """Move the hanging point H once an effector arrives (approach and lateral offsets)."""
         now = self.world.time
         if fruit.offset_start is None:
