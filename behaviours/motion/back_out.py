@@ -24,8 +24,8 @@ class BackOut(ArmMotion):
 
     A motion stopped by a collision leaves an arm link pressing on what it hit, and every planned
     move then fails with "start in collision". The path the arm came along was free until the
-    contact, so going back along it needs no plan; the contact the arm starts in does not stop it
-    unless it presses harder.
+    contact, so going back along it needs no plan; what the arm is touching when it starts does not
+    stop it until it has left it.
 
     Returns:
         RUNNING while moving back; SUCCESS once back; FAILURE if the arm has not moved, or hits

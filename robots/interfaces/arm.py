@@ -121,8 +121,8 @@ class Arm(ABC):
     @abstractmethod
     def retreat(self, seconds: float) -> int:
         """Go back the way the arm came: along the joint path of its last ``seconds`` of motion, in
-        reverse, at most to where that motion began. Meant for after a protective stop: a contact
-        the arm is in when the retreat starts does not stop it unless it presses harder. Returns the
+        reverse, at most to where that motion began. Meant for after a protective stop: what the
+        arm is touching when the retreat starts does not stop it until it has left it. Returns the
         motion id; fails at once if the arm has not moved."""
 
     @abstractmethod

@@ -13,8 +13,8 @@ A motion fails, with a reason naming what happened, when:
 * a Cartesian pose is out of reach, or the IK branch would jump (a singularity on the line);
 * an arm link presses on anything but its mounted tool (the gripper's own contacts with the fruit
   and leaves are the gripper's business, not the arm's); the arm then holds where it is. ``retreat``
-  then backs out along the commanded joint path of the last moves (kept for ``TRAIL_S``), and a
-  contact it starts in stops it only if it presses harder;
+  then backs out along the commanded joint path of the last moves (kept for ``TRAIL_S``), and the
+  bodies it is touching when it starts do not stop it until it has left them;
 * the arm has not settled on the goal ``settle_timeout`` seconds after the path's end.
 
 A command that fails at once (a bad waypoint, an unreachable line) leaves the arm holding where it
@@ -150,8 +150,8 @@ class _Motion:
     goal_list: list[float] | None = None
     retreat: bool = False
     """A way back (``retreat``): not recorded as a way to go back along."""
-    escape: dict[int, float] = field(default_factory=dict)
-    """Bodies pressed when a retreat started, with the force then: they count only if pressed harder."""
+    escape: set[int] = field(default_factory=set)
+    """Bodies touched when a retreat started: not collisions until the arm has left them."""
 
     def __post_init__(self) -> None:
         self.sampler = _Sampler(self.path)
@@ -296,10 +296,7 @@ class SimArm(Arm):
         if back == 0:
             return self._fail_now("retreat: the arm has not moved")
         points = [self._trail.pop() for _ in range(back)]       # newest first: the way back
-        escape = {}
-        for contact in p.getContactPoints(bodyA=self.body, physicsClientId=self.world.client):
-            if contact[2] != self.body:
-                escape[contact[2]] = max(escape.get(contact[2], 0.0), contact[9])
+        escape = {c[2] for c in p.getContactPoints(bodyA=self.body, physicsClientId=self.world.client)} - {self.body}
         path = np.vstack([self.joint_positions(), np.asarray(points)])
         motion_id = self._start(path, segment_durations(path, self._velocity))
         self._motion.retreat, self._motion.escape = True, escape
@@ -474,14 +471,15 @@ class SimArm(Arm):
     def _arm_contact(self) -> str:
         """A reason if an arm link is touching anything but its allowed bodies, else ''."""
         client = self.world.client
-        escape = self._motion.escape if self._motion is not None else {}
-        for contact in p.getContactPoints(bodyA=self.body, physicsClientId=client):
+        contacts = p.getContactPoints(bodyA=self.body, physicsClientId=client)
+        escape = self._motion.escape if self._motion is not None else set()
+        if escape:                                         # re-armed once the arm has left them
+            escape &= {contact[2] for contact in contacts}
+        for contact in contacts:
             other = contact[2]
             pressing = contact[9] > self.params.contact_force_n or contact[8] < -self.params.contact_tolerance_m
-            if other == self.body or other in self._allowed or not pressing:
+            if other == self.body or other in self._allowed or other in escape or not pressing:
                 continue
-            if other in escape and contact[9] <= escape[other] + self.params.contact_force_n:
-                continue                                   # backing out of a contact it started in
             return (f"collision: arm link '{self._link_names.get(contact[3], contact[3])}' hit "
                     f"{body_label(self.world, other)} at {np.round(contact[5], 3).tolist()}")
         return ""
