@@ -35,14 +35,14 @@ Departures from the paper, on by default (parameters; ``share_min: 0``, ``balanc
   the row of the largest taxel (see ``harvest_bt.behaviours.grasp.tactile``).
 * ``offset_limit_m`` (where the load sits): eq. 1 fires on a finger only if its load's row centroid
   is also further than this from axis l. T^k grows with the force, so near the 6 N reference a
-  fruit 1.5 mm off axis l passes T_crit = 3 (a sixth of the mission's firings, all followed by a
+  fruit 1.5 mm off axis l passes T_crit = 3 (a third of the mission's firings, each followed by a
   needless release), although the pad holds it well; a fruit that is really off fires at first
   contact as before.
 * ``yield_closure_m`` (uneven, from the fruit's response): a hanging fruit off the centre line is
   pushed aside by the first fingers that meet it, with a tenth of a newton, far too little for
   eq. 2, and either slides out or is centred by the pads, its peduncle bent by the offset. Uneven
   also fires when the pads have closed this far since the first touch (``touch_n`` on a finger)
-  while F_eq is still under ``yield_force_n``: a fruit that is squeezed, not pushed, builds that
+  while F_eq is under ``yield_force_n``: a fruit that is squeezed, not pushed, builds that
   force within a millimetre or two. The move is as long as that closure (how far the fruit was
   pushed) instead of ``uneven_distance_m``, towards the fingers that carried the load over it.
   Needs the gripper's stepper position (the ``gripper`` capability).

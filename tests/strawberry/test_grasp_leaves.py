@@ -41,6 +41,11 @@ def _algorithm_1(robot, fruit, ticks=700):
     return run_on(robot, ALGORITHM_1 % {"radius": fruit.radius}, ticks)
 
 
+def _cosine_xy(move, offset):
+    """Cosine between a reposition move and the fruit's offset, in the tool's x-y plane."""
+    return np.dot(move[:2], offset[:2]) / np.linalg.norm(offset[:2]) / np.linalg.norm(move[:2])
+
+
 def test_a_correct_grasp_gets_secure_without_any_criterion():
     robot, fruit = robot_at_fruit(seed=2)
     try:
@@ -107,8 +112,7 @@ def test_an_uneven_fruit_fires_uneven_and_the_move_points_at_the_fruit():
         first = trace.events("criteria")[0]
         assert first["fired"] == "uneven" and first["F_eq"] < 2.0
         move = np.array(first["reposition"])
-        cosine = np.dot(move[:2], offset[:2]) / np.linalg.norm(offset[:2]) / np.linalg.norm(move)
-        assert move[2] == 0.0 and cosine > 0.5                          # towards the fruit, within 60 deg
+        assert move[2] == 0.0 and _cosine_xy(move, offset) > 0.5         # towards the fruit, within 60 deg
         release = "sequence/attempts/sequence/selector/force_failure/sequence/release"
         assert trace.first_tick(release, "RUNNING") == first["tick"]    # releasing from the same tick
     finally:
@@ -142,8 +146,7 @@ def test_a_fruit_pushed_aside_without_force_fires_uneven_only_with_the_yield_che
             return
         assert fired[0]["fired"] == "uneven" and fired[0]["F_eq"] < 0.5
         move = np.array(fired[0]["reposition"])
-        cosine = np.dot(move[:2], offset[:2]) / np.linalg.norm(offset[:2]) / np.linalg.norm(move)
-        assert move[2] == 0.0 and np.linalg.norm(move) >= closure and cosine > 0.5   # as far as it was pushed
+        assert move[2] == 0.0 and np.linalg.norm(move) >= closure and _cosine_xy(move, offset) > 0.5  # as far as pushed
     finally:
         robot.close()
 
