@@ -8,9 +8,12 @@ simulation:
   physics_hz: 240
 arm:
   driver: sim.ur5
+  speed_fraction: 0.9             # paths timed at 162 deg/s: the joints, capped at 180, can catch up a lag
   tool_offset_m: 0.025            # flange to the grasp centre (axis l between PPS rows 3 and 4)
   envelope_radius_m: 0.04         # the gripper's stand-in for planning: its open fingers
   envelope_length_m: 0.04         # palm to fingertips
+  approach_envelope_radius_m: 0.032   # at the fruit: the pads pre-closed 8 mm outside it (25-28 mm
+                                      # from the axis) or closed on it; the carry keeps 40 mm
 gripper:
   driver: sim.three_finger_pps
   max_force_n: 10.0               # Table II: above 10 N total grip force the fruit is damaged

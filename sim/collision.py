@@ -31,6 +31,7 @@ from harvest_bt.sim import ur5
 from harvest_bt.sim.world import SimWorld
 
 _PROBE_PARKING = (0.0, 0.0, -100.0)
+_ARM_PARKING = (0.0, 0.0, -200.0)
 
 
 @dataclass(frozen=True)
@@ -64,15 +65,21 @@ class CollisionWorld:
         exclude: physics bodies not to mirror (the arm itself, its gripper, a held fruit's body
             if it should never count).
         supports: physics bodies the base stands on; base-to-support contacts are ignored.
+        approach_envelope: the gripper's stand-in at the fruit (the final approach with the pads
+            pre-closed, or the pads closed on a fruit), for ``is_valid(..., approach=True)``: a second
+            copy of the arm with it, parked far away (so it costs the other checks nothing) except
+            while such a check runs.
     """
 
     def __init__(self, world: SimWorld, base: np.ndarray, tool_offset: float = 0.0,
                  envelope: ur5.ToolEnvelope | None = ur5.DEFAULT_ENVELOPE, exclude: Iterable[int] = (),
-                 supports: Iterable[int] = ()) -> None:
+                 supports: Iterable[int] = (), approach_envelope: ur5.ToolEnvelope | None = None) -> None:
         self.world = world
         self.client = world.collision_client
-        self.arm = ur5.load_ur5(self.client, np.asarray(base, dtype=float), tool_offset, envelope,
-                                self_collision=True)
+        base = np.asarray(base, dtype=float)
+        self._base_pose = (base[:3, 3].tolist(), ur5.quaternion(base[:3, :3]))
+        self.arm = ur5.load_ur5(self.client, base, tool_offset, envelope, self_collision=True)
+        self._approach = None if approach_envelope is None else self._parked_copy(base, tool_offset, approach_envelope)
         self._joints = list(self.arm.joints)
         self._exclude = set(exclude)
         self._supports = set(supports)
@@ -89,25 +96,54 @@ class CollisionWorld:
 
     @classmethod
     def for_arm(cls, arm: Any, envelope: ur5.ToolEnvelope | None = ur5.DEFAULT_ENVELOPE,
-                exclude: Iterable[int] = (), supports: Iterable[int] = ()) -> CollisionWorld:
+                exclude: Iterable[int] = (), supports: Iterable[int] = (),
+                approach_envelope: ur5.ToolEnvelope | None = None) -> CollisionWorld:
         """The collision copy for a ``SimArm`` (its body and ``exclude`` are not mirrored)."""
         return cls(arm.world, arm.base, arm.kinematics.tool_offset, envelope,
-                   exclude={arm.body, *exclude}, supports=supports)
+                   exclude={arm.body, *exclude}, supports=supports, approach_envelope=approach_envelope)
+
+    def _parked_copy(self, base: np.ndarray, tool_offset: float, envelope: ur5.ToolEnvelope) -> ur5.UR5Body:
+        """A second arm with another envelope, never colliding with the first, parked out of the way."""
+        copy = ur5.load_ur5(self.client, base, tool_offset, envelope, self_collision=True)
+        links = range(-1, p.getNumJoints(copy.body, physicsClientId=self.client))
+        for a in links:
+            for b in links:
+                p.setCollisionFilterPair(self.arm.body, copy.body, a, b, 0, physicsClientId=self.client)
+        p.resetBasePositionAndOrientation(copy.body, _ARM_PARKING, [0, 0, 0, 1], physicsClientId=self.client)
+        return copy
 
     # ---------------------------------------------------------------------------------------------
 
-    def is_valid(self, q: Sequence[float] | np.ndarray, ignore_bodies: Sequence[int] = ()) -> bool:
+    def is_valid(self, q: Sequence[float] | np.ndarray, ignore_bodies: Sequence[int] = (),
+                 approach: bool = False) -> bool:
         """True if the arm at ``q`` penetrates nothing (itself included) except ``ignore_bodies``.
 
         ``ignore_bodies`` are physics-client body ids (a target fruit for the last approach segment).
+        ``approach``: with the final approach's envelope, if this copy has one.
         """
-        p.resetJointStatesMultiDof(self.arm.body, self._joints, [[v] for v in q], physicsClientId=self.client)
+        if approach and self._approach is not None:
+            return self._valid_as_approach(q, ignore_bodies)
+        return self._valid(self.arm.body, q, ignore_bodies)
+
+    def _valid(self, arm: int, q: Sequence[float] | np.ndarray, ignore_bodies: Sequence[int]) -> bool:
+        p.resetJointStatesMultiDof(arm, self._joints, [[v] for v in q], physicsClientId=self.client)
         p.performCollisionDetection(physicsClientId=self.client)
         ignored = self._ignored(ignore_bodies)
-        for contact in p.getContactPoints(bodyA=self.arm.body, physicsClientId=self.client):
+        for contact in p.getContactPoints(bodyA=arm, physicsClientId=self.client):
             if contact[8] < 0.0 and contact[2] not in ignored:
                 return False
         return True
+
+    def _valid_as_approach(self, q: Sequence[float] | np.ndarray, ignore_bodies: Sequence[int]) -> bool:
+        """The check with the approach copy in the arm's place (the arm parked meanwhile)."""
+        main, copy, client = self.arm.body, self._approach.body, self.client
+        p.resetBasePositionAndOrientation(main, _ARM_PARKING, [0, 0, 0, 1], physicsClientId=client)
+        p.resetBasePositionAndOrientation(copy, *self._base_pose, physicsClientId=client)
+        try:
+            return self._valid(copy, q, ignore_bodies)
+        finally:
+            p.resetBasePositionAndOrientation(copy, _ARM_PARKING, [0, 0, 0, 1], physicsClientId=client)
+            p.resetBasePositionAndOrientation(main, *self._base_pose, physicsClientId=client)
 
     def hits(self, q: Sequence[float] | np.ndarray, ignore_bodies: Sequence[int] = ()) -> list[Hit]:
         """The penetrating contacts at ``q``, deepest first: what a planner's failure reason names."""
@@ -167,7 +203,9 @@ class CollisionWorld:
         self._by_source.setdefault(mirror.source, []).append(mirror.body)
         self._source_of[mirror.body] = mirror.source
         if mirror.source in self._supports:
-            p.setCollisionFilterPair(self.arm.body, mirror.body, -1, -1, 0, physicsClientId=self.client)
+            for arm in (self.arm, self._approach):
+                if arm is not None:
+                    p.setCollisionFilterPair(arm.body, mirror.body, -1, -1, 0, physicsClientId=self.client)
 
     def _mirror_link(self, source: int, link: int) -> list[Mirror]:
         position, orientation = _link_com_pose(self.world.client, source, link)

@@ -200,9 +200,10 @@ class TwistDetach(Leaf):
         return best
 
     def _follow(self, q: np.ndarray, pose: np.ndarray, checker: Any, held: tuple) -> np.ndarray | None:
-        """The IK solution of ``pose`` nearest ``q`` if it is close (no flip) and clear, else None."""
+        """The IK solution of ``pose`` nearest ``q`` if it is close (no flip) and clear, else None (checked
+        with the tool's shape at the fruit: the pads closed on it, the held fruit left out)."""
         nearest = min(self.arm.ik(pose, seed=q), key=lambda sol: float(np.max(np.abs(sol - q))), default=None)
-        if nearest is None or np.max(np.abs(nearest - q)) > 0.5 or not checker.is_valid(nearest, held):
+        if nearest is None or np.max(np.abs(nearest - q)) > 0.5 or not checker.is_valid(nearest, held, approach=True):
             return None
         return nearest
 

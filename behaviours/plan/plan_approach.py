@@ -118,7 +118,8 @@ class PlanApproach(PlanningLeaf):
         The grasp configuration is the IK solution of the grasp pose nearest this one (the same arm
         branch), and the joint-space line between the two is checked at ``segment_steps`` points:
         over a few centimetres it stays within millimetres of the tool's straight line, which the
-        arm then follows exactly.
+        arm then follows exactly. The checks use the arm model's final-approach shape of the tool
+        (``approach=True``: the pads pre-closed), where it has one.
         """
         # seeded with q_pre, so that joints with a whole turn of range come out on q_pre's side of it
         near = min(self.arm.ik(grasp, seed=q_pre), key=lambda q: float(np.max(np.abs(q - q_pre))), default=None)
@@ -128,7 +129,7 @@ class PlanApproach(PlanningLeaf):
             return False
         steps = self.params.segment_steps
         for k in range(1, steps + 1):
-            if not checker.is_valid(q_pre + (near - q_pre) * k / steps, target_bodies):
+            if not checker.is_valid(q_pre + (near - q_pre) * k / steps, target_bodies, approach=True):
                 self._line_failure = FailureReason.GOAL_IN_COLLISION.value
                 self._line_detail = "the straight approach to the fruit collides"
                 return False

@@ -153,8 +153,11 @@ class Arm(ABC):
 class CollisionChecker(Protocol):
     """What a planner needs of the arm's surroundings (``harvest_bt.sim.collision.CollisionWorld``)."""
 
-    def is_valid(self, q: Sequence[float] | np.ndarray, ignore_bodies: Sequence[int] = ()) -> bool:
-        """True if the arm at ``q`` touches nothing but ``ignore_bodies``."""
+    def is_valid(self, q: Sequence[float] | np.ndarray, ignore_bodies: Sequence[int] = (),
+                 approach: bool = False) -> bool:
+        """True if the arm at ``q`` touches nothing but ``ignore_bodies``; ``approach``: with the tool as
+        it is at the fruit (the final approach with the pads pre-closed, or the pads closed on the
+        fruit, which ``ignore_bodies`` leaves out), where the model has that shape."""
 
     def bodies_near(self, point: Sequence[float] | np.ndarray, radius: float) -> list[int]:
         """Obstacles within ``radius`` of ``point`` (to leave out a target fruit and its stem)."""

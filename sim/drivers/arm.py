@@ -63,6 +63,9 @@ class SimArmParams:
         settle_timeout_s: how long after the path's end the arm may take to settle.
         envelope_radius_m, envelope_length_m: the gripper's stand-in (a cylinder from the flange) in
             the planning collision copy; length 0 leaves the flange bare.
+        approach_envelope_radius_m: the stand-in's radius at the fruit (``is_valid(..., approach=True)``:
+            the final approach with the pads pre-closed, the bend with them closed on the fruit);
+            0: the same as ``envelope_radius_m``.
         contact_force_n: normal force above which an arm link's contact is a collision.
         contact_tolerance_m: penetration depth above which a contact is a collision whatever its force.
     """
@@ -75,6 +78,7 @@ class SimArmParams:
     settle_timeout_s: float = 1.0
     envelope_radius_m: float = 0.05
     envelope_length_m: float = 0.0
+    approach_envelope_radius_m: float = 0.0
     contact_force_n: float = 0.5
     contact_tolerance_m: float = 0.0005
 
@@ -83,8 +87,10 @@ class SimArmParams:
             raise ValueError(f"home_deg needs 6 joint angles, got {len(self.home_deg)}")
         if not 0.0 < self.speed_fraction <= 1.0:
             raise ValueError(f"speed_fraction must be in (0, 1], got {self.speed_fraction}")
-        if min(self.tool_offset_m, self.envelope_length_m) < 0.0 or min(self.ramp_s, self.settle_timeout_s) <= 0.0:
-            raise ValueError("tool_offset_m and envelope_length_m must be >= 0, ramp_s and settle_timeout_s > 0")
+        if min(self.tool_offset_m, self.envelope_length_m, self.approach_envelope_radius_m) < 0.0 \
+                or min(self.ramp_s, self.settle_timeout_s) <= 0.0:
+            raise ValueError("tool_offset_m, envelope_length_m and approach_envelope_radius_m must be >= 0, "
+                             "ramp_s and settle_timeout_s > 0")
 
 
 class _Sampler:
@@ -353,10 +359,13 @@ class SimArm(Arm):
         are filtered; build it after the crop and the gripper exist.
         """
         if self._planning is None:
-            envelope = None
-            if self.params.envelope_length_m > 0.0:
-                envelope = ur5.ToolEnvelope(self.params.envelope_radius_m, self.params.envelope_length_m)
-            self._planning = CollisionWorld.for_arm(self, envelope, exclude=self._allowed, supports=self._supports)
+            prm, envelope, approach = self.params, None, None
+            if prm.envelope_length_m > 0.0:
+                envelope = ur5.ToolEnvelope(prm.envelope_radius_m, prm.envelope_length_m)
+                if prm.approach_envelope_radius_m > 0.0:
+                    approach = ur5.ToolEnvelope(prm.approach_envelope_radius_m, prm.envelope_length_m)
+            self._planning = CollisionWorld.for_arm(self, envelope, exclude=self._allowed, supports=self._supports,
+                                                    approach_envelope=approach)
         else:
             self._planning.sync()
         return self._planning

@@ -165,3 +165,33 @@ def test_mirrors_have_the_sources_bounding_boxes(world):
                  for m in checker._mirrors if (m.source, m.link) == (source, link)]
         union = np.array([np.min([b[0] for b in boxes], axis=0), np.max([b[1] for b in boxes], axis=0)])
         np.testing.assert_allclose(union, expected, atol=1e-6)
+
+
+def _beside_each_fruit(world, gap: float, out: float, tool_offset: float):
+    """Per fruit, a tool pose along +y whose axis passes ``gap`` beside the fruit's surface (+x side),
+    the fruit ``out`` along the axis from the flange."""
+    for fruit in world.fruits:
+        centre = np.asarray(p.getBasePositionAndOrientation(fruit.body, physicsClientId=world.client)[0])
+        low, high = p.getAABB(fruit.body, physicsClientId=world.client)
+        pose = np.eye(4)
+        pose[:3, :3] = [[1, 0, 0], [0, 0, 1], [0, -1, 0]]          # tool z along world +y
+        pose[:3, 3] = centre + [(high[0] - low[0]) / 2 + gap, tool_offset - out, 0.0]
+        yield fruit, pose
+
+
+def test_the_approach_envelope_is_checked_only_when_asked_and_leaves_the_arm_as_it_was():
+    scene = build_scene(load_scenario("strawberry_standard"), seed=5)
+    try:
+        arm = SimArm(scene.world, scene.robot_base, SimArmParams(tool_offset_m=0.15), supports=scene.supports)
+        checker = CollisionWorld.for_arm(arm, ur5.ToolEnvelope(0.04, 0.12), supports=scene.supports,
+                                         approach_envelope=ur5.ToolEnvelope(0.02, 0.12))
+        beside = [q for fruit, pose in _beside_each_fruit(scene.world, 0.03, out=0.10, tool_offset=0.15)
+                  for q in arm.ik(pose, seed=arm.home) if {hit.body for hit in checker.hits(q)} == {fruit.body}]
+        assert beside, "no IK solution with only a fruit beside the envelope"
+        q = beside[0]
+        assert not checker.is_valid(q)                    # the 40 mm envelope reaches the fruit
+        assert checker.is_valid(q, approach=True)         # the 20 mm one passes it
+        assert not checker.is_valid(q)                    # and the arm's own copy is back in place
+        assert checker.is_valid(arm.home) and checker.is_valid(arm.home, approach=True)
+    finally:
+        scene.world.close()

@@ -119,38 +119,6 @@ def test_an_uneven_fruit_fires_uneven_and_the_move_points_at_the_fruit():
         robot.close()
 
 
-YIELD_GRASP = """
-sequence:
-  - set: {key: target, value: {radius: %(radius)f}}
-  - preshape: {target: "{target}", gap_m: 0.0}
-  - timeout:
-      parallel:
-        - evaluate_criteria: {secure: "{secure}", force_ref: "{force_ref}", yield_closure_m: %(closure)s}
-        - fuzzy_regulate: {force_ref: "{force_ref}", secure: "{secure}"}
-      policy: all
-    seconds: 12.0
-"""
-
-
-@pytest.mark.parametrize("closure", [0.0, 0.002])
-def test_a_fruit_pushed_aside_without_force_fires_uneven_only_with_the_yield_check(closure):
-    # 11 mm off the centre line: the closing pads push the hanging fruit with a tenth of a newton,
-    # far below eq. 2's 3 N; the paper's criteria see nothing and the grip closes on air.
-    robot, fruit = robot_at_fruit(seed=0, disturbances={"lateral_offset_mm": [8, 12]})
-    try:
-        offset = tcp_in_tool(robot, fruit_position(robot, fruit))
-        trace = run_on(robot, YIELD_GRASP % {"radius": fruit.radius, "closure": closure}, 400)
-        fired = trace.events("criteria")
-        if closure == 0.0:
-            assert fired == [] and trace.status == "FAILURE"
-            return
-        assert fired[0]["fired"] == "uneven" and fired[0]["F_eq"] < 0.5
-        move = np.array(fired[0]["reposition"])
-        assert move[2] == 0.0 and np.linalg.norm(move) >= closure and _cosine_xy(move, offset) > 0.5  # as far as pushed
-    finally:
-        robot.close()
-
-
 TWIST = """
 sequence:
   - set: {key: target, value: {radius: %(radius)f}}

@@ -5,7 +5,7 @@ import pytest
 
 from harvest_bt.behaviours.grasp.evaluate_criteria import EvaluateCriteria, EvaluateCriteriaParams
 from harvest_bt.behaviours.grasp.tactile import finger_directions, load_centroids, offset_reposition, uneven_reposition
-from harvest_bt.behaviours.regulate.pps_forces import offset_moments
+from harvest_bt.behaviours.regulate.pps_forces import finger_totals, offset_moments
 
 
 def _frame(rows=None, fingers=(1.0, 1.0, 1.0)):
@@ -58,3 +58,55 @@ def test_the_offset_criterion_needs_the_load_off_axis_l_not_only_a_large_moment(
     frame = _frame(rows, fingers=(8.0, 6.0, 6.0))
     assert np.abs(offset_moments(frame)).max() > 3.0
     assert leaf._offset_fires(offset_moments(frame), frame) is fires
+
+
+class _Stepper:
+    """The gripper as the yield check sees it: a stepper position and the width-to-steps map."""
+
+    def __init__(self) -> None:
+        self.steps = 5000
+
+    def position_steps(self) -> int:
+        return self.steps
+
+    def steps_for_width(self, diameter_m: float) -> int:      # 9000 steps over 28 mm of pad travel
+        return round((0.034 - diameter_m / 2.0) / 0.028 * 9000)
+
+
+class _Drivers:
+    """The run context's ``driver(name)`` for the leaf alone: the stepper, and no sensor (never read here)."""
+
+    def __init__(self) -> None:
+        self.stepper = _Stepper()
+
+    def driver(self, name: str):
+        return self.stepper if name == "gripper" else None
+
+
+def _pushing(closure: float, steps_per_frame: int = 40, frames: int = 30):
+    """Frames of a fruit pushed aside by fingers 2 and 3 with 0.2 N while the pads close."""
+    leaf = EvaluateCriteria("criteria", params=EvaluateCriteriaParams(yield_closure_m=closure))
+    drivers = _Drivers()
+    leaf.bind(drivers)
+    leaf.initialise()
+    frame = _frame(fingers=(0.0, 0.4, 0.4))
+    for _ in range(frames):
+        leaf._totals = finger_totals(frame)
+        fired = leaf._fired(offset_moments(frame), np.zeros(3), 0.2, frame)
+        if fired:
+            return fired, leaf._uneven_move(frame), drivers.stepper.steps
+        drivers.stepper.steps += steps_per_frame
+    return None, None, drivers.stepper.steps
+
+
+def test_a_push_without_force_fires_uneven_after_the_yield_closure_and_moves_as_far_towards_the_pushers():
+    fired, move, steps = _pushing(0.002)
+    assert fired == "uneven"
+    pushed_m = (steps - 5000) / (9000 / 0.028)
+    assert pushed_m >= 0.002 and np.linalg.norm(move) == pytest.approx(pushed_m, rel=1e-3)
+    towards = finger_directions()[1] + finger_directions()[2]           # fingers 2 and 3 pushed
+    assert move[2] == 0.0 and np.dot(move[:2], towards[:2]) > 0
+
+
+def test_without_the_yield_check_the_same_push_fires_nothing():
+    assert _pushing(0.0)[0] is None

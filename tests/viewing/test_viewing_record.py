@@ -139,7 +139,7 @@ def test_recording_leaves_the_physics_bit_identical_tick_by_tick(write_tree, tmp
             hashes = StateHashes(robot.backend.scene.world)
             recorder = Recorder(robot, str(tmp_path / "poke.gif"), "hand", 12.5, 25.0) if record else None
             observers = [recorder, hashes] if record else [hashes]
-            result = Runtime(mission, robot, tick_hz=25.0, observers=observers, max_ticks=60).run()
+            result = Runtime(mission, robot, tick_hz=25.0, observers=observers, max_ticks=90).run()
             if recorder is not None:
                 recorder.close()
                 assert recorder.frames == math.ceil(result.ticks / 2)
