@@ -2,7 +2,8 @@
 
 The copy lives in the world's separate ``collision_client`` so that checks never disturb the
 simulated arm. It holds a UR5 loaded with self-collision and a cylinder envelope for the gripper
-on its wrist-3 link, and a static mirror of every other body's collision shapes (plant stems,
+on its wrist-3 link (and, optionally, a second UR5 with a narrower one for checks at the fruit,
+parked out of the way when not in use), and a static mirror of every other body's collision shapes (plant stems,
 leaves, peduncles, fruits, crate, floor, pedestal): one static body per collision shape of every
 source link, at the same offset from the link's centre of mass. ``sync()`` moves the mirrors to where
 their sources are now (fruits sway, fall or are carried); ``refresh()`` rebuilds them when bodies
@@ -119,7 +120,7 @@ class CollisionWorld:
         """True if the arm at ``q`` penetrates nothing (itself included) except ``ignore_bodies``.
 
         ``ignore_bodies`` are physics-client body ids (a target fruit for the last approach segment).
-        ``approach``: with the final approach's envelope, if this copy has one.
+        ``approach``: with the tool's shape at the fruit (``approach_envelope``), if this copy has one.
         """
         if approach and self._approach is not None:
             return self._valid_as_approach(q, ignore_bodies)
