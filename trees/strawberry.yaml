@@ -9,7 +9,9 @@ params:
   force_ref: 6.0            # F_ref of Algorithm 1 (N)
   grasp_attempts: 6         # grasps per fruit: the first, then at most 5 repositions
   standoff_m: 0.08          # pre-grasp distance from the fruit's centre
-  approach_speed_m_s: 0.15
+  approach_m: 0.0812        # 1.2 mm past the centre: the plant gives way as the gripper arrives (to 80 mm, all
+                            # eq. 1 firings of 10 episodes had the fruit 2.6-3.6 mm towards the fingertips)
+  approach_speed_m_s: 0.25
   preshape_gap_m: 0.008     # the fingers close to this gap around the fruit on the way (clear of a fruit a few mm off)
   detach_angle_deg: 60      # technique B: bend the stem this far towards the sepal...
   detach_retract_m: 0.05    # ...then pull back this far
@@ -17,20 +19,24 @@ params:
 subtrees:
   # Algorithm 1: read the sensors every period; while no criterion fires, regulate F_eq to F_ref
   # with the fuzzy controller; when one fires, F_ref = 0: release and reposition, then grasp again.
-  # Secure (error within 3 % for a while) ends the checks.
+  # Secure (error within 3 % for a while) ends the checks. Before it, the pre-close stops on the
+  # first touch, and a fruit met on one side is centred (Section 3.3's uneven move, made early).
   algorithm_1:
     params: {force_ref: 6.0, attempts: 4}
     root:
       selector:
         - retry:
             sequence:
+              - preshape: {target: "{target}", gap_m: 0.0, centring: "{centring}"}   # stops on first touch
+              - centre: {centring: "{centring}"}   # met on one side: move onto the fruit (no force yet)
               - preshape: {target: "{target}", gap_m: 0.0}
               - selector:
                   - parallel:
                       - evaluate_criteria: {secure: "{secure}", force_ref: "{force_ref}",
                                             criterion: "{criterion}", reposition: "{reposition}",
                                             f_ref: $force_ref}
-                      - fuzzy_regulate: {force_ref: "{force_ref}", secure: "{secure}", f_ref: $force_ref}
+                      - fuzzy_regulate: {force_ref: "{force_ref}", secure: "{secure}", f_ref: $force_ref,
+                                         hold_s: 0.3}   # 8 frames in the +-3 % band
                     policy: all
                     name: grasp
                   - force_failure:
@@ -43,8 +49,8 @@ subtrees:
         - give_up: {reason: "not graspable: a criterion fired on every grasp"}
 
   pick_fruit:
-    params: {force_ref: 6.0, attempts: 4, standoff_m: 0.08, approach_speed_m_s: 0.15, preshape_gap_m: 0.008,
-             detach_angle_deg: 60.0, detach_retract_m: 0.05}
+    params: {force_ref: 6.0, attempts: 4, standoff_m: 0.08, approach_m: 0.08, approach_speed_m_s: 0.15,
+             preshape_gap_m: 0.008, detach_angle_deg: 60.0, detach_retract_m: 0.05}
     root:
       sequence:
         - plan_approach: {target: "{target}", standoff_m: $standoff_m, trajectory: "{approach_path}",
@@ -54,13 +60,14 @@ subtrees:
             - preshape: {target: "{target}", gap_m: $preshape_gap_m}
           policy: all
           name: move_and_preshape
-        - approach: {distance_m: $standoff_m, speed_m_s: $approach_speed_m_s}
+        - approach: {distance_m: $approach_m, speed_m_s: $approach_speed_m_s}
         - subtree: algorithm_1
           params: {force_ref: $force_ref, attempts: $attempts}
         - parallel:                      # keep the force regulated while the wrist bends the stem
             - fuzzy_regulate: {f_ref: $force_ref, finish_when_secure: false}
             - twist_detach: {technique: B, axis: pitch, other_axes: [yaw], angle_deg: $detach_angle_deg,
-                            retract_m: $detach_retract_m, retract_speed_m_s: 0.1}   # yaw: bend sideways when pitch is blocked
+                            speed_deg_s: 120, retract_m: $detach_retract_m, retract_speed_m_s: 0.15}
+                                 # other_axes yaw: bend sideways when pitch is blocked
           policy: one
           name: detach
         - selector:
@@ -90,7 +97,8 @@ root:
               - selector:
                   - subtree: pick_fruit
                     params: {force_ref: $force_ref, attempts: $grasp_attempts, standoff_m: $standoff_m,
-                             approach_speed_m_s: $approach_speed_m_s, preshape_gap_m: $preshape_gap_m,
+                             approach_m: $approach_m, approach_speed_m_s: $approach_speed_m_s,
+                             preshape_gap_m: $preshape_gap_m,
                              detach_angle_deg: $detach_angle_deg, detach_retract_m: $detach_retract_m}
                   - subtree: give_up_fruit
             name: next_fruit

@@ -16,6 +16,15 @@ Contact counts only once the pads are within ``reach_m`` of the target's surface
 are further out is not the fruit. In the sim the gripper's start-up settling reads tens of newtons
 for 0.2 s, and the mission's first pre-close (started at t = 0 beside the arm's move) stopped at
 step 4 of 5,500 on it, leaving the whole stroke to the slow grasp-time pre-close.
+
+Centring (the optional ``centring`` output, for the ``centre`` leaf): stopped on contact by some
+fingers while the others still read nothing, the fruit is off the axis towards the touching ones,
+by about how far outside the target's surface their pads were when they met it (the shortfall of the
+stepper from the goal, in pad travel, divided by the touching fingers' reach in that direction).
+The direction is Section 3.3's uneven rule on the first touch (``tactile.uneven_reposition``'s
+share-weighted direction), capped at ``max_centring_m``. In the mission the hand sits 1-3 mm below
+the fruit's centre (the detector places it and sizes it about a millimetre low), so finger 1 lands
+on the fruit's top and carries its weight while fingers 2 and 3 are still short of it.
 """
 
 from __future__ import annotations
@@ -25,8 +34,10 @@ from typing import Any
 
 from py_trees.common import Status
 
-from harvest_bt.behaviours.grasp.tactile import FrameReader
-from harvest_bt.behaviours.regulate.pps_forces import finger_totals
+import numpy as np
+
+from harvest_bt.behaviours.grasp.tactile import FrameReader, finger_directions
+from harvest_bt.behaviours.regulate.pps_forces import EQ4_WEIGHTS, finger_totals
 from harvest_bt.leaf import Leaf, Port
 from harvest_bt.registry import register_leaf
 
@@ -41,6 +52,9 @@ class PreshapeParams:
     """Contact counts only once the pads are within this of the target's surface (radially, m): a
     load while they are further out cannot be the fruit the pre-close is aimed at (0: always)."""
 
+    max_centring_m: float = 0.004
+    """Longest centring move written to ``centring`` (m); the fingers are 8 mm out before the pre-close."""
+
     def __post_init__(self) -> None:
         if self.gap_m < 0 or self.contact_n <= 0 or self.reach_m < 0:
             raise ValueError("gap_m and reach_m must not be negative and contact_n must be positive")
@@ -52,6 +66,8 @@ class Preshape(Leaf):
 
     Ports:
         target (in): the fruit, a dict with ``radius`` (m) estimated by the detector.
+        centring (out, optional): [x, y, 0] in the tool frame (m): the move that centres a fruit met
+            on one side; zero when all three fingers touched or none did.
 
     Events: ``preshape`` {to_steps, stopped_at, contact} when done.
 
@@ -63,7 +79,9 @@ class Preshape(Leaf):
     """
 
     Params = PreshapeParams
-    ports = (Port("target", "in", dict, "the fruit: a dict with 'radius' (m)"),)
+    ports = (Port("target", "in", dict, "the fruit: a dict with 'radius' (m)"),
+             Port("centring", "out", list, "tool move [x, y, 0] (m) that centres the fruit touched on one side",
+                  required=False))
     requires = ("gripper", "tactile")
 
     def bind(self, ctx: Any) -> None:
@@ -92,10 +110,29 @@ class Preshape(Leaf):
         contact = armed and frame is not None and float(finger_totals(frame.data).max()) >= self.params.contact_n
         if contact:
             self.gripper.stop()
+            self.write("centring", self._centring(frame.data))
+        elif not self.gripper.is_moving():
+            self.write("centring", [0.0, 0.0, 0.0])
         if contact or not self.gripper.is_moving():
             self.emit("preshape", to_steps=self.goal, stopped_at=self.gripper.position_steps(), contact=contact)
             return Status.SUCCESS
         return Status.RUNNING
+
+    def _centring(self, data: np.ndarray) -> list[float]:
+        """The tool move that centres a fruit met by some fingers only: towards them, by how far
+        outside the target's surface the pads were when they touched."""
+        shares = finger_totals(data) / np.asarray(EQ4_WEIGHTS)
+        if shares.min() >= 0.5 * shares.max():
+            return [0.0, 0.0, 0.0]                 # all three touch: centred
+        per_mm = abs(self.gripper.steps_for_width(0.02) - self.gripper.steps_for_width(0.022))
+        outside = max(0.0, (self.goal - self.gripper.position_steps()) / per_mm * 1e-3)
+        directions = finger_directions()
+        towards = (shares - shares.mean()) @ directions
+        unit = towards / max(float(np.linalg.norm(towards)), 1e-12)
+        touching = shares >= 0.5 * shares.max()
+        reach = float(max(directions[touching] @ unit))
+        move = min(self.params.max_centring_m, outside / max(reach, 0.5))
+        return [float(v) for v in move * unit]
 
     def terminate(self, new_status: Status) -> None:
         if self._active and new_status == Status.INVALID:

@@ -51,20 +51,24 @@ class Reposition(ArmMotion):
 
     Params = RepositionParams
     ports = (Port("reposition", "in", list, "reposition move [x, y, z], tool frame, m"),)
+    vector_port = "reposition"
+    """The port holding the move; also the name of the event the move is traced as."""
+    metric: str | None = "repositions"
+    """The mission metric the move counts in (None: none)."""
 
     def start_motion(self) -> int | None:
-        vector = self.read("reposition", None)
+        vector = self.read(self.vector_port, None)
         try:
             move = np.asarray(vector, dtype=float).reshape(3)
         except (TypeError, ValueError):
-            raise ValueError(f"no usable reposition vector: {vector!r}") from None
+            raise ValueError(f"no usable {self.vector_port} vector: {vector!r}") from None
         distance = float(np.linalg.norm(move))
         if distance > self.params.max_distance_m:
-            raise ValueError(f"reposition of {distance * 1000:.1f} mm exceeds "
+            raise ValueError(f"{self.vector_port} of {distance * 1000:.1f} mm exceeds "
                              f"{self.params.max_distance_m * 1000:.0f} mm")
         if distance <= 1e-6:
             return None
-        self.emit("reposition", vector=[round(float(v), 5) for v in move])
-        if self.ctx is not None:
-            self.ctx.count("repositions")
+        self.emit(self.vector_port, vector=[round(float(v), 5) for v in move])
+        if self.ctx is not None and self.metric is not None:
+            self.ctx.count(self.metric)
         return self.arm.move_linear(move / distance, distance, self.params.speed_m_s, frame="tool")

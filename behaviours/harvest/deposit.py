@@ -27,10 +27,15 @@ class DepositParams(PlanningParams):
     strawberry falling 0.2 m onto the crate's floor lands with over 10 N."""
     look_height_m: float = 0.15
     """How far the tool rises after letting go, so the camera sees the whole crate."""
-    rise_speed_m_s: float = 0.25
+    rise_speed_m_s: float = 0.5
     """Tool speed of that rise (the fruit is already out of the gripper)."""
-    settle_s: float = 0.8
-    """Time for the fruit to fall and come to rest before looking (counted from letting go)."""
+    settle_s: float = 0.5
+    """Time for the fruit to fall and come to rest before looking, counted from the pads clearing it
+    (the 8 cm fall from the rim to the floor of the crate takes 0.13 s; the rest is for rolling)."""
+    clear_m: float = 0.002
+    """A stepper gripper's pads are clear of the fruit once each is this far outside its estimated
+    radius (the detector's is good to about a millimetre): the rise starts then, while the fingers go
+    on opening. Other grippers rise once fully open."""
     camera: Literal["hand", "far"] = "hand"
     """The camera that looks into the crate (the hand camera looks down from above it)."""
     release_margin_m: float = 0.012
@@ -40,15 +45,16 @@ class DepositParams(PlanningParams):
         super().__post_init__()
         if self.crop not in PRESETS:
             raise ValueError(f"no colour thresholds for '{self.crop}' yet (have: {', '.join(PRESETS)})")
-        if self.drop_height_m < 0 or self.look_height_m < 0 or self.settle_s <= 0 or self.rise_speed_m_s <= 0:
-            raise ValueError("drop_height_m and look_height_m must not be negative, settle_s and rise_speed_m_s "
-                             "must be positive")
+        if self.drop_height_m < 0 or self.look_height_m < 0 or self.settle_s <= 0 or self.rise_speed_m_s <= 0 \
+                or self.clear_m < 0:
+            raise ValueError("drop_height_m, look_height_m and clear_m must not be negative, settle_s and "
+                             "rise_speed_m_s must be positive")
 
 
 @register_leaf("deposit")
 class Deposit(PlannedMove):
     """Plans and moves over the crate (tool pointing down, low over the rim), opens the gripper (a
-    stepper gripper just wider than the fruit), rises once it is open, and when the fruit has had
+    stepper gripper just wider than the fruit), rises once the pads are clear of it, and when the fruit has had
     time to settle looks into the crate with the camera: the fruit counts as deposited only if a
     ripe fruit of the crop is seen inside the crate's footprint, below its rim.
 
@@ -99,7 +105,7 @@ class Deposit(PlannedMove):
             self._phase = "open"
             return Status.RUNNING
         if self._phase == "open":
-            if not self.gripper.is_moving():
+            if self._pads_clear():
                 self._phase, self._opened = "rise", self.now
                 self._rise = self.arm.move_linear((0.0, 0.0, 1.0), self.params.look_height_m,
                                                    self.params.rise_speed_m_s) \
@@ -117,10 +123,18 @@ class Deposit(PlannedMove):
 
     def _let_go(self) -> None:
         radius = (self.read("target") or {}).get("radius")
+        self._clear_at = None
         if isinstance(self.gripper, ThreeFingerGripper) and radius:
             self.gripper.move_to_steps(self.gripper.steps_for_width(2 * radius + self.params.release_margin_m))
+            self._clear_at = self.gripper.steps_for_width(2 * (radius + self.params.clear_m))
         else:
             self.gripper.open_fully()
+
+    def _pads_clear(self) -> bool:
+        """Open enough to rise: a stepper's pads past ``clear_m`` outside the fruit, others fully open."""
+        if self._clear_at is not None and self.gripper.position_steps() <= self._clear_at:
+            return True
+        return not self.gripper.is_moving()
 
     def _confirm(self) -> Status:
         seen = [d for d in self.detector.detect(self.camera.capture())

@@ -47,12 +47,13 @@ def pre_grasp_joints(arm: Any, centre: np.ndarray, standoff: float) -> np.ndarra
 
 
 def robot_at_fruit(seed: int = 1, disturbances: dict[str, Any] | None = None, fruit_index: int = 0,
-                   lateral_mm: float = 0.0, depth_mm: float = 0.0,
+                   lateral_mm: float = 0.0, depth_mm: float = 0.0, lateral_axis: str = "y",
                    model: dict[str, Any] | None = None) -> tuple[Robot, Any]:
     """The standard scene with the tool moved onto ripe fruit ``fruit_index`` (ground truth).
 
     ``disturbances`` override the scenario's (``approach_offset_mm: [8, 12]`` ...); ``depth_mm``
-    and ``lateral_mm`` misplace the tool itself (+ deeper / along the tool's y) for exact cases;
+    and ``lateral_mm`` misplace the tool itself (+ deeper / along the tool's ``lateral_axis``: y is
+    horizontal, x points up, at finger 1) for exact cases;
     ``model`` overrides the plant model's parameters (``{"pedicel_segments": 1}``).
     """
     overrides = {f"disturbances.{k}": str(v) for k, v in {"approach_offset_mm": [0, 0], "lateral_offset_mm": [0, 0],
@@ -68,8 +69,8 @@ def robot_at_fruit(seed: int = 1, disturbances: dict[str, Any] | None = None, fr
     arm.follow_trajectory([via, q])
     wait_arm(robot)
     if lateral_mm:
-        arm.move_linear((0.0, 1.0, 0.0), abs(lateral_mm) / 1000.0, 0.05, frame="tool") if lateral_mm > 0 else \
-            arm.move_linear((0.0, -1.0, 0.0), -lateral_mm / 1000.0, 0.05, frame="tool")
+        axis = np.eye(3)["xy".index(lateral_axis)] * np.sign(lateral_mm)
+        arm.move_linear(axis, abs(lateral_mm) / 1000.0, 0.05, frame="tool")
         wait_arm(robot)
     arm.move_linear((0.0, 0.0, 1.0), STANDOFF_M + depth_mm / 1000.0, 0.05, frame="tool")
     wait_arm(robot)

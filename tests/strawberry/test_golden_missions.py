@@ -20,8 +20,8 @@ ONE_RIPE_FRUIT = {"scenario.fruits.count": 1, "scenario.fruits.ripe_fraction": 1
 CASES = {
     "correct": ("strawberry_correct", 0, {}),
     "offset": ("strawberry_offset", 1, {}),
-    "uneven": ("strawberry_uneven", 3, {}),
-    "not_graspable": ("strawberry_uneven", 0, {"grasp_attempts": 2}),
+    "uneven": ("strawberry_uneven", 0, {}),
+    "not_graspable": ("strawberry_uneven", 7, {"grasp_attempts": 2}),
 }
 
 

@@ -119,6 +119,48 @@ def test_an_uneven_fruit_fires_uneven_and_the_move_points_at_the_fruit():
         robot.close()
 
 
+CENTRING = """
+sequence:
+  - set: {key: target, value: {radius: %f}}
+  - preshape: {target: "{target}", gap_m: 0.008}
+  - preshape: {target: "{target}", gap_m: 0.0, centring: "{centring}"}
+  - centre: {centring: "{centring}"}
+  - preshape: {target: "{target}", gap_m: 0.0}
+"""
+
+
+@pytest.mark.parametrize("misplaced_mm", [-3.0, 2.0])
+def test_a_fruit_met_by_one_side_is_centred_before_force_control(misplaced_mm):
+    """The tool sits below (-) or above (+) the fruit: finger 1 (up) or fingers 2 and 3 meet it first and
+    stop the pre-close while the others are millimetres away; centre moves the tool onto the fruit."""
+    robot, fruit = robot_at_fruit(seed=2, lateral_mm=misplaced_mm, lateral_axis="x")
+    try:
+        offset = tcp_in_tool(robot, fruit_position(robot, fruit))
+        trace = run_on(robot, CENTRING % fruit.radius, 300)
+        _, first, last = trace.events("preshape")          # to 8 mm, to the fruit, again
+        (centring,) = trace.events("centring")
+        after = tcp_in_tool(robot, fruit_position(robot, fruit))
+    finally:
+        robot.close()
+    assert trace.status == "SUCCESS" and first["contact"]
+    assert first["to_steps"] - first["stopped_at"] > 300                 # stopped a millimetre and more short
+    move = np.array(centring["vector"])
+    assert move[2] == 0.0 and _cosine_xy(move, offset) > 0.95 and 0.001 < np.linalg.norm(move) <= 0.004
+    assert np.linalg.norm(offset[:2]) > 0.0019 and np.linalg.norm(after[:2]) < 0.0006   # on the axis now
+    assert last["to_steps"] - last["stopped_at"] < 100                   # all pads at the fruit's surface
+    assert "repositions" not in trace.result                             # not a criterion's reposition
+
+
+def test_a_centred_fruit_needs_no_centring():
+    robot, fruit = robot_at_fruit(seed=2)
+    try:
+        trace = run_on(robot, CENTRING % fruit.radius, 300)
+    finally:
+        robot.close()
+    assert trace.status == "SUCCESS" and not trace.events("centring")
+    assert {e["stopped_at"] for e in trace.events("preshape")[1:]} == {trace.events("preshape")[1]["to_steps"]}
+
+
 TWIST = """
 sequence:
   - set: {key: target, value: {radius: %(radius)f}}
