@@ -13,7 +13,9 @@ For each crop whose robot profile and standard scenario exist (``sim_strawberry`
 * **bare** (the baseline): the same bodies and constraints stepped with ``stepSimulation``, the
   arm's position targets moved along the same swing (a cosine between home and the goal, with the
   episode's period: simulated time over half its number of motions), set with one
-  ``setJointMotorControlArray`` before each step; no step hooks, no drivers' logic, no runtime;
+  ``setJointMotorControlArray`` before each step, and tool joints that only a step hook holds (the
+  pepper jaws) held by pybullet position motors where they start; no step hooks, no drivers'
+  logic, no runtime;
 * **bare at rest**: the same world stepped with ``stepSimulation`` only, the arm holding home.
 
 ``rtf`` and ``bare_rtf`` are simulated seconds per wall-clock second (the tick loop only, not the
@@ -173,6 +175,7 @@ def _bare(profile: Profile, scenario: str, seconds: float, swing: Swing | None =
             home, goal = np.array(swing.home), np.array(swing.goal)
             targets = (home + (goal - home) * phase[:, None]).tolist()
             joints, forces = list(arm.model.joints), ur5.MAX_TORQUE.tolist()
+        _hold_free_tool_joints(robot)
         start = time.perf_counter()
         if targets is None:
             for _ in range(steps):
@@ -185,6 +188,26 @@ def _bare(profile: Profile, scenario: str, seconds: float, swing: Swing | None =
         return steps * world.dt / (time.perf_counter() - start)
     finally:
         robot.close()
+
+
+def _hold_free_tool_joints(robot: Robot) -> None:
+    """Hold, with a pybullet position motor where they start, the tool joints that only a step hook holds
+    (the pepper jaws: their motors are off and their servo is an explicit force law), at that servo's force.
+
+    Without the hook nothing holds them: in the bare baseline the arm's swing threw the pepper jaws
+    off their slides (15 m along them within 4 s) onto the floor, and their contacts there cost the
+    solver more than the episode's models, so the baseline was a different world.
+    """
+    client = robot.backend.scene.world.client
+    for driver in robot.drivers.values():
+        model = getattr(driver, "model", None)
+        held = getattr(model, "held_only_by_hook", None)
+        if held is None:
+            continue
+        joints, force = held
+        q = [s[0] for s in p.getJointStates(model.body, joints, physicsClientId=client)]
+        p.setJointMotorControlArray(model.body, joints, p.POSITION_CONTROL, targetPositions=q,
+                                    forces=[force] * len(joints), physicsClientId=client)
 
 
 def measure(crop: str, profile_path: Path, scenario: str, ticks: int, rounds: int) -> dict[str, Any]:

@@ -275,6 +275,11 @@ class ParallelJawModel:
             p.setCollisionFilterPair(body, body, -1, link, 0, physicsClientId=cid)
         return body
 
+    @property
+    def held_only_by_hook(self) -> tuple[list[int], float]:
+        """The joints nothing but the servo's step hook holds (their pybullet motors are off and their
+        limits do not keep them on the slides), and the servo's present force limit (N)."""
+        return list(self.jaw_links), self.servo.force_limit
 
     # ---- motion -------------------------------------------------------------------------------
     def set_world_pose(self, position: tuple[float, float, float], orientation: tuple[float, float, float, float]) -> None:

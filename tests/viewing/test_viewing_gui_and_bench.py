@@ -64,3 +64,31 @@ def test_bench_sim_measures_a_crop_only_once_its_profile_and_scenario_exist(monk
                                              "half": ("sim_strawberry", "half_standard")})
     crops = {crop for crop, _, _ in bench_sim.available_crops()}
     assert "strawberry" in crops and not {"kiwi", "half"} & crops
+
+
+def test_the_bare_baseline_keeps_the_pepper_jaws_on_their_slides():
+    """Without the servo's hook the jaws are free; the baseline holds them where they start, so a swing of
+    the arm stepped bare leaves them open on the gripper (unheld they flew off along their slides)."""
+    import numpy as np
+    import pybullet as p
+
+    from harvest_bt.robot import Robot, load_profile, packaged
+    from harvest_bt.sim import ur5
+
+    profile_name, scenario = bench_sim.CROPS["sweet_pepper"]
+    robot = Robot(load_profile(packaged("harvest_bt.robots", profile_name)), scenario, bench_sim.SEED)
+    try:
+        world, arm = robot.backend.scene.world, robot.drivers["arm"]
+        jaws = robot.drivers["gripper"].model
+        bench_sim._hold_free_tool_joints(robot)
+        home = arm.home
+        goal = home + np.array([-1.5, 0.6, 0.6, -0.8, 0.3, -1.5])
+        for k in range(480):  # one swing there and back in 2 s, as _bare drives it
+            q = home + (goal - home) * (0.5 - 0.5 * np.cos(2.0 * np.pi * k / 480))
+            p.setJointMotorControlArray(arm.body, list(arm.model.joints), p.POSITION_CONTROL, targetPositions=q.tolist(),
+                                        forces=ur5.MAX_TORQUE.tolist(), physicsClientId=world.client)
+            p.stepSimulation(physicsClientId=world.client)
+        q_jaws, _ = jaws.joint_state()
+        assert np.all(np.abs(q_jaws) < 1e-3), q_jaws
+    finally:
+        robot.close()
