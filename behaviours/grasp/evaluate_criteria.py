@@ -46,6 +46,12 @@ Departures from the paper, on by default (parameters; ``share_min: 0``, ``balanc
   force within a millimetre or two. The move is as long as that closure (how far the fruit was
   pushed) instead of ``uneven_distance_m``, towards the fingers that carried the load over it.
   Needs the gripper's stepper position (the ``gripper`` capability).
+* ``one_sided_m`` (uneven, from the first touch; only with the ``centring`` port bound): the guarded
+  pre-close (``preshape``) stops when the first fingers meet the fruit, or push it aside with a
+  fifth of a newton, and its ``centring`` move says how far off the axis, towards them, the fruit
+  was met. At least ``one_sided_m`` long, uneven fires on the first frame with that move. Of 36 grasps
+  of the uneven experiment 31 fired so, at F_eq 0.002-0.30 N; the other 5 fruit had been pushed
+  sideways onto the axis, with less force than the PPS noise, and were held secure.
 * ``frames``: a criterion must hold on that many consecutive frames (rejects one noisy frame).
 * ``min_force_n``: no check below this F_eq.
 
@@ -101,6 +107,9 @@ class EvaluateCriteriaParams:
     """F_eq under which the closing pads push the fruit rather than squeeze it (N)."""
     touch_n: float = 0.3
     """A finger touches the fruit once its total force SF^k reaches this (N)."""
+    one_sided_m: float = 0.001
+    """Uneven fires on the first frame when the pre-close's ``centring`` move (bound to the port) is at
+    least this long: the fruit was met on one side that far off the axis."""
     share_load_n: float = 2.0
     """The load-share check needs at least this total force on the most loaded finger (N): a fruit 1-2 mm
     high is first pressed by finger 1 alone, onto its stem's tension, until the others touch."""
@@ -123,6 +132,8 @@ class EvaluateCriteria(Leaf):
         force_ref (out, optional): eq. 3: ``f_ref`` while no criterion fires, 0 once one fires.
         criterion (out, optional): ``offset`` or ``uneven`` when one fired, else None.
         reposition (out, optional): the Section 3.3 move, [x, y, z] in the tool frame (m).
+        centring (in, optional): ``preshape``'s centring move; at least ``one_sided_m`` long, uneven
+            fires on the first frame with it as the reposition (the first touch was one-sided).
 
     Events: ``criteria`` {fired: offset|uneven, T, dF, F_eq, reposition} when one fires;
     ``criteria`` {fired: null, T, dF, F_eq} once when the grasp became secure.
@@ -143,6 +154,7 @@ class EvaluateCriteria(Leaf):
         Port("force_ref", "out", float, "F_ref by eq. 3: f_ref, or 0 once a criterion fired", required=False),
         Port("criterion", "out", str, "offset or uneven when one fired, else None", required=False),
         Port("reposition", "out", list, "Section 3.3 reposition move [x, y, z], tool frame, m", required=False),
+        Port("centring", "in", list, "the pre-close's centring move (tool frame, m)", required=False),
     )
     requires = ("tactile",)
 
@@ -167,6 +179,8 @@ class EvaluateCriteria(Leaf):
         self.write("secure", False)
         self.write("force_ref", self.params.f_ref)
         self.write("criterion", None)
+        centring = np.asarray(self.read("centring", None) or np.zeros(3), dtype=float).reshape(3)
+        self._one_sided = centring if float(np.linalg.norm(centring)) >= self.params.one_sided_m else None
 
     def update(self) -> Status:
         if self.read("secure", False):
@@ -179,6 +193,8 @@ class EvaluateCriteria(Leaf):
         self._totals = finger_totals(frame.data)
         diffs = self._differences(frame.data)
         self._last = (moments, diffs, f_eq)
+        if self._one_sided is not None:
+            return self._fire("uneven", frame.data, moments, diffs, f_eq, move=list(map(float, self._one_sided)))
         fired = self._fired(moments, diffs, f_eq, frame.data)
         if fired is None:
             self.write("force_ref", self.params.f_ref)
@@ -235,11 +251,11 @@ class EvaluateCriteria(Leaf):
         shares = self._totals / self._weights
         return float(shares.min()) < prm.share_min * float(shares.max())
 
-    def _fire(self, fired: str, data: np.ndarray, moments: np.ndarray, diffs: np.ndarray, f_eq: float) -> Status:
-        if fired == "offset":
-            move = offset_reposition(data, moments, self.params.row_pitch_m, self.params.offset_estimate)
-        else:
-            move = self._uneven_move(data)
+    def _fire(self, fired: str, data: np.ndarray, moments: np.ndarray, diffs: np.ndarray, f_eq: float,
+              move: list[float] | None = None) -> Status:
+        if move is None:
+            move = offset_reposition(data, moments, self.params.row_pitch_m, self.params.offset_estimate) \
+                if fired == "offset" else self._uneven_move(data)
         self.write("force_ref", 0.0)
         self.write("criterion", fired)
         self.write("reposition", move)

@@ -7,8 +7,9 @@ acceleration), far too slow to close the whole stroke; an absolute move at the t
 brings the pads to ``gap_m`` from a centred fruit of the detector's estimated radius.
 
 Safety without ground truth: the detector's radius can be wrong, so the PPS is watched during the
-move and the motor stops as soon as any finger's total force SF^k reaches ``contact_n``; the leaf
-never closes past first contact at travel speed. (Not F_eq: a fruit hanging off-centre between
+move and the motor stops as soon as any finger's total force SF^k reaches ``contact_n``, or holds
+``push_n`` for ``push_frames`` frames (a fruit pushed aside); the leaf never closes past first
+contact at travel speed. (Not F_eq: a fruit hanging off-centre between
 fingers 2 and 3 loads only them, and F_eq's weights 0.707 / 2.41 let them push it 10 mm along the
 fingers before F_eq reached the threshold, in the sim.)
 
@@ -52,12 +53,20 @@ class PreshapeParams:
     """Contact counts only once the pads are within this of the target's surface (radially, m): a
     load while they are further out cannot be the fruit the pre-close is aimed at (0: always)."""
 
+    push_n: float = 0.12
+    """A lighter load that lasts is contact too: any finger at this total on ``push_frames`` frames in a
+    row (N). A hanging fruit met on one side is pushed along by that side with about its own weight
+    (0.15-0.25 N in the sim, for 5 mm) and never loads one finger to ``contact_n`` before the pads
+    reach their width; the PPS noise is 0.05 N per finger."""
+    push_frames: int = 3
+    """Consecutive frames of ``push_n`` that stop the pre-close (0: contact_n only)."""
     max_centring_m: float = 0.004
     """Longest centring move written to ``centring`` (m); the fingers are 8 mm out before the pre-close."""
 
     def __post_init__(self) -> None:
-        if self.gap_m < 0 or self.contact_n <= 0 or self.reach_m < 0:
-            raise ValueError("gap_m and reach_m must not be negative and contact_n must be positive")
+        if self.gap_m < 0 or self.contact_n <= 0 or self.reach_m < 0 or self.push_n <= 0 or self.push_frames < 0:
+            raise ValueError("gap_m, reach_m and push_frames must not be negative, contact_n and push_n must be "
+                             "positive")
 
 
 @register_leaf("preshape")
@@ -73,7 +82,8 @@ class Preshape(Leaf):
 
     Returns:
         RUNNING while the fingers move.
-        SUCCESS when the pads are at the width, or stopped early on contact (a finger's SF^k >= contact_n).
+        SUCCESS when the pads are at the width, or stopped early on contact (a finger's SF^k >= contact_n,
+            or >= push_n on push_frames frames in a row).
         FAILURE if the target has no usable radius.
         A halt stops the motor where it is.
     """
@@ -97,6 +107,7 @@ class Preshape(Leaf):
         self.goal = None if radius is None or radius <= 0 else \
             self.gripper.steps_for_width(2.0 * (float(radius) + self.params.gap_m))
         self.armed_at = None
+        self._push: list[np.ndarray] = []
         if self.goal is not None:
             self.gripper.move_to_steps(self.goal)
             if self.params.reach_m > 0:
@@ -107,21 +118,32 @@ class Preshape(Leaf):
             return self.failed("the target has no radius to pre-close to")
         frame = self.frames.fresh()
         armed = self.armed_at is None or self.gripper.position_steps() >= self.armed_at
-        contact = armed and frame is not None and float(finger_totals(frame.data).max()) >= self.params.contact_n
-        if contact:
+        touch = self._touch(finger_totals(frame.data)) if armed and frame is not None else None
+        if touch is not None:
             self.gripper.stop()
-            self.write("centring", self._centring(frame.data))
+            self.write("centring", self._centring(touch))
         elif not self.gripper.is_moving():
             self.write("centring", [0.0, 0.0, 0.0])
-        if contact or not self.gripper.is_moving():
-            self.emit("preshape", to_steps=self.goal, stopped_at=self.gripper.position_steps(), contact=contact)
+        if touch is not None or not self.gripper.is_moving():
+            self.emit("preshape", to_steps=self.goal, stopped_at=self.gripper.position_steps(),
+                      contact=touch is not None)
             return Status.SUCCESS
         return Status.RUNNING
 
-    def _centring(self, data: np.ndarray) -> list[float]:
+    def _touch(self, totals: np.ndarray) -> np.ndarray | None:
+        """The finger loads that stop the pre-close (one frame of contact_n, or the mean over a push), or None."""
+        if float(totals.max()) >= self.params.contact_n:
+            return totals
+        if self.params.push_frames == 0 or float(totals.max()) < self.params.push_n:
+            self._push = []
+            return None
+        self._push.append(totals)
+        return np.mean(self._push, axis=0) if len(self._push) >= self.params.push_frames else None
+
+    def _centring(self, totals: np.ndarray) -> list[float]:
         """The tool move that centres a fruit met by some fingers only: towards them, by how far
         outside the target's surface the pads were when they touched."""
-        shares = finger_totals(data) / np.asarray(EQ4_WEIGHTS)
+        shares = totals / np.asarray(EQ4_WEIGHTS)
         if shares.min() >= 0.5 * shares.max():
             return [0.0, 0.0, 0.0]                 # all three touch: centred
         per_mm = abs(self.gripper.steps_for_width(0.02) - self.gripper.steps_for_width(0.022))

@@ -38,11 +38,11 @@ GRASP_TREE = """tree: bench_grasp
 root:
   sequence:
     - set: {key: target, value: {radius: %(radius)f}}
-    - preshape: {target: "{target}", gap_m: 0.0}
+    - preshape: {target: "{target}", gap_m: 0.0, centring: "{centring}"}
     - timeout:
         parallel:
           - evaluate_criteria: {secure: "{secure}", force_ref: "{force_ref}", criterion: "{criterion}",
-                                reposition: "{reposition}"}
+                                reposition: "{reposition}", centring: "{centring}"}
           - fuzzy_regulate: {force_ref: "{force_ref}", secure: "{secure}"}
         policy: all
       seconds: 12.0

@@ -161,6 +161,37 @@ def test_a_centred_fruit_needs_no_centring():
     assert {e["stopped_at"] for e in trace.events("preshape")[1:]} == {trace.events("preshape")[1]["to_steps"]}
 
 
+ONE_SIDED = """
+sequence:
+  - set: {key: target, value: {radius: %f}}
+  - preshape: {target: "{target}", gap_m: 0.0, centring: "{centring}", push_frames: %d}
+  - evaluate_criteria: {centring: "{centring}", reposition: "{reposition}"}
+"""
+
+
+def test_a_fruit_pushed_aside_stops_the_pre_close_and_fires_uneven_at_the_first_touch():
+    """The plant yields 8-12 mm sideways: fingers 2 and 3 lift the fruit with about its weight (under the
+    0.3 N contact load) for millimetres. The push rule stops there; without it the pre-close runs on."""
+    shortfalls = {}
+    for push_frames in (3, 0):
+        robot, fruit = robot_at_fruit(seed=1, disturbances={"lateral_offset_mm": [8, 12]})
+        try:
+            offset = tcp_in_tool(robot, fruit_position(robot, fruit))
+            trace = run_on(robot, ONE_SIDED % (fruit.radius, push_frames), 100)
+        finally:
+            robot.close()
+        (preshape,) = trace.events("preshape")
+        shortfalls[push_frames] = preshape["to_steps"] - preshape["stopped_at"]
+        if push_frames:
+            first = trace.events("criteria")[0]
+            assert first["fired"] == "uneven" and first["F_eq"] < 0.5
+            assert first["tick"] == trace.events("preshape")[0]["tick"]            # on its first frame
+            move = np.array(first["reposition"])
+            assert move[2] == 0.0 and _cosine_xy(move, offset) > 0.5           # towards the fruit, within 60 deg
+    assert np.linalg.norm(offset[:2]) > 0.008
+    assert shortfalls[3] > 1000 > 300 > shortfalls[0]                       # 3 mm short, against 1 mm
+
+
 TWIST = """
 sequence:
   - set: {key: target, value: {radius: %(radius)f}}
