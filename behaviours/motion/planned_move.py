@@ -34,7 +34,7 @@ class PlannedMove(PlanningLeaf):
             self.emit_plan(self._purpose)
             if state is JobState.FAILED:
                 return self.failed(f"{self._purpose}: {self.plan_failure_reason()}")
-            self._motion = self.arm.follow_trajectory(self.job.result().path)
+            self._motion = self.arm.follow_trajectory(self.planned_path())
             return Status.RUNNING
         outcome = motion_outcome(self.arm, self._motion)
         if outcome == DONE:

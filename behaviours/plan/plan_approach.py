@@ -79,11 +79,7 @@ class PlanApproach(PlanningLeaf):
         if not target or "position" not in target:
             self._failure = "no target to approach"
             return
-        checker = self.arm.collision_world()
-        if not checker.is_valid(self.arm.joint_positions()):
-            self._failure = FailureReason.START_IN_COLLISION.value
-            self.emit("plan", purpose="approach", reason=self._failure, detail="the arm touches an obstacle now")
-            return
+        checker = self.arm.collision_world()       # a start in collision: start_plan fixes it or fails
         position = np.asarray(target["position"], dtype=float)
         radius = float(target.get("radius", 0.015))
         target_bodies = tuple(checker.bodies_near(position, radius + self.params.target_margin_m))
@@ -143,6 +139,6 @@ class PlanApproach(PlanningLeaf):
             return Status.RUNNING
         self.emit_plan("approach")
         if state is JobState.SUCCEEDED:
-            self.write("trajectory", self.job.result().path)
+            self.write("trajectory", self.planned_path())
             return Status.SUCCESS
         return self.failed(self.plan_failure_reason())

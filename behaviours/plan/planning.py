@@ -8,10 +8,14 @@ The time limit is measured on the runtime's clock, like every other duration in 
 The planning space is a window of +-``window_rad`` around the arm's present joints, widened to
 hold the goals, inside the joint limits: the UR5's +-2 pi joints make the full space so large that
 paths wander through whole turns of a joint.
+
+A start in collision (the arm leans on a fruit it pushed) is fixed as MoveIt's start-state fixing
+does: the plan starts from a free state nearby, and ``planned_path`` goes there first.
 """
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 from typing import Any
@@ -46,11 +50,19 @@ class PlanningParams:
     """Plan within +- this of the present joint positions."""
     seed: int | None = None
     """OMPL's seed; None: derived from the run's seed and the number of plans so far."""
+    start_fix_rad: float = 0.15
+    """When the arm's present joints are invalid in the planning copy (it touches a fruit it pushed,
+    say), plan from a valid state within this distance (rad, joint space) and go there first in a
+    straight line, as MoveIt's start-state fixing does; 0: fail with 'start in collision'."""
+    start_fix_tries: int = 300
+    """Random states tried for that, at growing distances up to ``start_fix_rad``."""
 
     def __post_init__(self) -> None:
         planner_class(self.planner)  # an unknown name is a located error at load time
         if self.time_limit_s <= 0 or self.resolution_rad <= 0 or self.checks_per_tick < 1 or self.window_rad <= 0:
             raise ValueError("time_limit_s, resolution_rad, checks_per_tick and window_rad must be positive")
+        if self.start_fix_rad < 0 or self.start_fix_tries < 0:
+            raise ValueError("start_fix_rad and start_fix_tries must not be negative")
 
 
 def planning_bounds(arm: Any, start: np.ndarray, window: float,
@@ -67,6 +79,18 @@ def planning_bounds(arm: Any, start: np.ndarray, window: float,
         # for the planner, which then waits for a valid one until its time runs out
         lower, upper = np.minimum(lower, wrapped), np.maximum(upper, wrapped)
     return lower.tolist(), upper.tolist()
+
+
+def free_state_near(start: np.ndarray, valid: Any, radius: float, tries: int, seed: int,
+                    lower: np.ndarray, upper: np.ndarray) -> np.ndarray | None:
+    """A valid state near ``start``: random directions at distances growing to ``radius``, first found."""
+    rng = np.random.default_rng(seed)
+    for k in range(1, tries + 1):
+        direction = rng.normal(size=start.shape)
+        q = np.clip(start + direction / np.linalg.norm(direction) * radius * k / tries, lower, upper)
+        if valid(q):
+            return q
+    return None
 
 
 class PlanningLeaf(Leaf):
@@ -91,9 +115,21 @@ class PlanningLeaf(Leaf):
         self._params = params
         self._plan_started = self.now
         self._timed_out = False
+        valid = functools.partial(checker.is_valid, ignore_bodies=ignore)
+        self.lead_in: list[list[float]] = []
+        if params.start_fix_rad > 0 and not valid(start):
+            free = free_state_near(start, valid, params.start_fix_rad, params.start_fix_tries, seed,
+                                   self.arm.lower_limits, self.arm.upper_limits)
+            if free is not None:
+                self.lead_in = [start.tolist()]
+                self.emit("start_fixed", moved_rad=round(float(np.linalg.norm(free - start)), 4))
+                start = free
         self.job = PlanningJob(start.tolist(), [g.tolist() for g in goals],
-                               planning_bounds(self.arm, start, params.window_rad, goals),
-                               lambda q: checker.is_valid(q, ignore), settings)
+                               planning_bounds(self.arm, start, params.window_rad, goals), valid, settings)
+
+    def planned_path(self) -> list[list[float]]:
+        """The path found, from where the arm is (through the fixed start, if there was one)."""
+        return self.lead_in + self.job.result().path
 
     def poll_plan(self) -> JobState:
         """Spend this tick's budget; fail the job with 'no path within the time limit' when it ran out."""

@@ -135,6 +135,29 @@ def test_plan_approach_failure_reasons(case, expected):
     assert trace.result["reason"] == f"sequence/plan_approach failed: {expected}"
 
 
+@pytest.mark.parametrize("start_fix_rad", [0.15, 0.0])
+def test_a_start_touching_an_obstacle_is_fixed_to_a_free_state_nearby(start_fix_rad):
+    """A box 5 mm inside the gripper's planning stand-in at home (a fruit the arm pushed, say): the plan
+    starts from a free state a few hundredths of a radian away, and the arm goes there first, then on
+    to the pre-grasp pose; without the fix the plan fails."""
+    def box_against_the_gripper(robot):
+        arm = robot.drivers["arm"]
+        tool = arm.fk(arm.home)
+        _body(robot, tool[:3, 3] + tool[:3, 1] * 0.045, (0.01, 0.01, 0.01))
+        assert not arm.collision_world().is_valid(arm.home)
+
+    tree = GIVEN_TARGET.replace('trajectory: "{path}"}', f'trajectory: "{{path}}", start_fix_rad: {start_fix_rad}}}'
+                                                        '\n    - move_to: {trajectory: "{path}"}')
+    trace = run_tree(tree, setup_robot=box_against_the_gripper)
+    if not start_fix_rad:
+        assert trace.status == "FAILURE" and trace.events("plan")[-1]["reason"] == "start in collision"
+        assert not trace.events("start_fixed")
+        return
+    assert trace.status == "SUCCESS", trace.result                  # planned and followed
+    (fixed,) = trace.events("start_fixed")
+    assert 0.0 < fixed["moved_rad"] <= 0.15
+
+
 @pytest.mark.parametrize("yaws, expected", [("[0]", "goal in collision"), ("[0, 45, -45]", None)])
 def test_plan_approach_turns_the_approach_past_a_box_on_the_straight_one(yaws, expected):
     """A box at the horizontal pre-grasp pose: with turned approaches allowed, one 45 deg off is planned."""
