@@ -67,7 +67,7 @@ import numpy as np
 from py_trees.common import Status
 
 from harvest_bt.behaviours.grasp.tactile import (FINGER_ANGLES_DEG, FrameReader, load_centroids,
-                                                 offset_reposition, uneven_reposition)
+                                                 offset_reposition, pad_steps_per_m, uneven_reposition)
 from harvest_bt.behaviours.regulate.pps_forces import (EQ4_WEIGHTS, equivalent_force, finger_totals, offset_moments,
                                                        uneven_differences)
 from harvest_bt.leaf import Leaf, Port
@@ -165,8 +165,8 @@ class EvaluateCriteria(Leaf):
     def bind(self, ctx: Any) -> None:
         self.frames = FrameReader(ctx.driver("tactile"))
         self.gripper = ctx.driver("gripper") if self.params.yield_closure_m > 0 else None
-        if self.gripper is not None:        # stepper steps per metre of radial pad travel
-            self._steps_per_m = (self.gripper.steps_for_width(0.02) - self.gripper.steps_for_width(0.04)) / 0.01
+        if self.gripper is not None:
+            self._steps_per_m = pad_steps_per_m(self.gripper)
         self._weights = np.asarray(EQ4_WEIGHTS, dtype=float)
 
     def initialise(self) -> None:

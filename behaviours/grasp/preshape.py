@@ -33,11 +33,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
+import numpy as np
 from py_trees.common import Status
 
-import numpy as np
-
-from harvest_bt.behaviours.grasp.tactile import FrameReader, finger_directions
+from harvest_bt.behaviours.grasp.tactile import FrameReader, finger_directions, pad_steps_per_m
 from harvest_bt.behaviours.regulate.pps_forces import EQ4_WEIGHTS, finger_totals
 from harvest_bt.leaf import Leaf, Port
 from harvest_bt.registry import register_leaf
@@ -146,8 +145,7 @@ class Preshape(Leaf):
         shares = totals / np.asarray(EQ4_WEIGHTS)
         if shares.min() >= 0.5 * shares.max():
             return [0.0, 0.0, 0.0]                 # all three touch: centred
-        per_mm = abs(self.gripper.steps_for_width(0.02) - self.gripper.steps_for_width(0.022))
-        outside = max(0.0, (self.goal - self.gripper.position_steps()) / per_mm * 1e-3)
+        outside = max(0.0, (self.goal - self.gripper.position_steps()) / pad_steps_per_m(self.gripper))
         directions = finger_directions()
         towards = (shares - shares.mean()) @ directions
         unit = towards / max(float(np.linalg.norm(towards)), 1e-12)

@@ -68,6 +68,11 @@ class FrameReader:
         return frame
 
 
+def pad_steps_per_m(gripper: object) -> float:
+    """The stepper's steps per metre of radial pad travel (the lead screw is read as linear)."""
+    return (gripper.steps_for_width(0.02) - gripper.steps_for_width(0.04)) / 0.01
+
+
 def row_distance(row_index: int, row_pitch_m: float) -> float:
     """Distance (m) from axis l to the centre of row ``row_index`` (0-based: 0 = row 1)."""
     return (abs(float(ROW_LEVERS[row_index])) - 0.5) * row_pitch_m
