@@ -112,10 +112,11 @@ class SimWorld:
         self._hooks.append(hook)
 
     def step(self, n: int = 1) -> None:
+        client, hooks = self.client, self._hooks
         for _ in range(n):
-            p.stepSimulation(physicsClientId=self.client)
+            p.stepSimulation(client)             # positional: pybullet looks keywords up by name on every call
             self.steps += 1
-            for hook in self._hooks:
+            for hook in hooks:
                 hook(self)
 
     def advance_to(self, t: float) -> None:

@@ -86,6 +86,7 @@ LEAF_RGBA = (0.13, 0.40, 0.11, 1.0)
 BRANCH_RGBA = (0.36, 0.25, 0.16, 1.0)
 STEM_RGBA = (0.42, 0.34, 0.18, 1.0)
 
+ORIGIN = (0.0, 0.0, 0.0)
 K_PULL = 57.6 / 3.2 ** 2
 """k in N/mm^2: F_pull = k d^2, the paper's 57.6 N at the thickest default stem (3.2 mm)."""
 STEM_SHEAR_MODULUS_PA = 1.0e8
@@ -210,6 +211,15 @@ class Fruit:
     offset_start: float | None = None
     offset_done: bool = False
     offset_delta: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    # per-step constants, computed once by the functions the checks call
+    rest_inverse: tuple[float, float, float, float] = field(init=False)
+    pull_n: float = field(init=False)
+    twist_nm: float = field(init=False)
+
+    def __post_init__(self) -> None:
+        self.rest_inverse = p.invertTransform([0, 0, 0], self.rest_orientation)[1]
+        self.pull_n = pull_strength(self.stem_diameter_mm)
+        self.twist_nm = twist_strength(self.stem_diameter_mm)
 
     @property
     def lever_m(self) -> float:
@@ -238,8 +248,12 @@ def _frame(world: SimWorld, body: int, link: int) -> tuple[np.ndarray, np.ndarra
 
 def twist_angle(rest: Sequence[float], now: Sequence[float]) -> float:
     """psi: rotation of the fruit about its own stem axis (body +z) since rest (rad, in (-pi, pi])."""
-    _, inv = p.invertTransform([0, 0, 0], rest)
-    _, rel = p.multiplyTransforms([0, 0, 0], inv, [0, 0, 0], now)
+    return _twist(p.invertTransform([0, 0, 0], rest)[1], now)
+
+
+def _twist(rest_inverse: Sequence[float], now: Sequence[float]) -> float:
+    """``twist_angle`` from the rest orientation's inverse."""
+    _, rel = p.multiplyTransforms(ORIGIN, rest_inverse, ORIGIN, now)
     return math.remainder(2.0 * math.atan2(rel[2], rel[3]), 2.0 * math.pi)
 
 
@@ -277,11 +291,11 @@ class AppleBranch:
     def _effector_poses(self) -> list[tuple[tuple, tuple]]:
         """(position, rotation matrix as pybullet's row-major 9-tuple) of each watched link frame now."""
         poses, cid = [], self.world.client
-        for w in self.watched:
+        for w in self.watched:       # pybullet's positional arguments: it looks keywords up by name
             if w.link < 0:
-                pos, orn = p.getBasePositionAndOrientation(w.body, physicsClientId=cid)
+                pos, orn = p.getBasePositionAndOrientation(w.body, cid)
             else:
-                st = p.getLinkState(w.body, w.link, physicsClientId=cid)
+                st = p.getLinkState(w.body, w.link, 0, 0, cid)
                 pos, orn = st[4], st[5]
             poses.append((pos, p.getMatrixFromQuaternion(orn)))
         return poses
@@ -320,12 +334,11 @@ class AppleBranch:
     def _junction_load(self, fruit: Fruit) -> float:
         if fruit.junction is None:
             return 0.0
-        state = p.getConstraintState(fruit.junction, physicsClientId=self.world.client)
-        return float(math.sqrt(state[0] ** 2 + state[1] ** 2 + state[2] ** 2))
+        state = p.getConstraintState(fruit.junction, self.world.client)
+        return math.sqrt(state[0] ** 2 + state[1] ** 2 + state[2] ** 2)
 
     def _update(self, fruit: Fruit, effectors: EffectorsNow) -> None:
-        cid = self.world.client
-        pos, orn = p.getBasePositionAndOrientation(fruit.truth.body, physicsClientId=cid)
+        pos, orn = p.getBasePositionAndOrientation(fruit.truth.body, self.world.client)
         load = psi = 0.0
         if fruit.junction is not None:
             self._yield(fruit, pos, effectors)
@@ -343,13 +356,13 @@ class AppleBranch:
         """Is the junction carrying more than 1.5 times the fruit's weight, or a twist above 5 % of its strength?"""
         if fruit.junction is None:
             return False
-        orn = p.getBasePositionAndOrientation(fruit.truth.body, physicsClientId=self.world.client)[1]
-        torque = fruit.torsion_k * abs(twist_angle(fruit.rest_orientation, orn))
+        orn = p.getBasePositionAndOrientation(fruit.truth.body, self.world.client)[1]
+        torque = fruit.torsion_k * abs(_twist(fruit.rest_inverse, orn))
         return self._overloaded(fruit, self._junction_load(fruit), torque)
 
     def _overloaded(self, fruit: Fruit, load: float, torque: float) -> bool:
         """``_loaded`` for a junction load (N) and twist moment (N m) already read this step."""
-        return load > 1.5 * fruit.mass * 9.81 or torque > 0.05 * twist_strength(fruit.stem_diameter_mm)
+        return load > 1.5 * fruit.mass * 9.81 or torque > 0.05 * fruit.twist_nm
 
     def _yield(self, fruit: Fruit, centre: Sequence[float], effectors: EffectorsNow) -> None:
         """Move the junction once an effector arrives (approach and lateral offsets)."""
@@ -376,20 +389,20 @@ class AppleBranch:
 
         The spin is numpy's dot product (BLAS, which fuses multiply-adds: a plain-float sum differs in
         the last bit and the torque would with it); the rest is scalar arithmetic."""
-        cid = self.world.client
-        psi = twist_angle(fruit.rest_orientation, orn)
+        cid, body = self.world.client, fruit.truth.body
+        psi = _twist(fruit.rest_inverse, orn)
         m = p.getMatrixFromQuaternion(orn)
         axis = (m[2], m[5], m[8])
-        spin = float(np.dot(p.getBaseVelocity(fruit.truth.body, physicsClientId=cid)[1], axis))
+        spin = float(np.dot(p.getBaseVelocity(body, cid)[1], axis))
         moment = fruit.torsion_k * psi
         scale = -(moment + fruit.torsion_c * spin)
-        p.applyExternalTorque(fruit.truth.body, -1, [scale * a for a in axis], p.WORLD_FRAME, physicsClientId=cid)
+        p.applyExternalTorque(body, -1, (scale * axis[0], scale * axis[1], scale * axis[2]), p.WORLD_FRAME, cid)
         return psi
 
     def _check_detach(self, fruit: Fruit, torque: float) -> float:
         """Detach the fruit if the junction's load and the twist moment break it; return the load (N)."""
         load = self._junction_load(fruit)
-        if detach_index(load, torque, fruit.stem_diameter_mm) < 1.0:
+        if (load / fruit.pull_n) ** 2 + (torque / fruit.twist_nm) ** 2 < 1.0:       # detach_index(load, torque, d)
             return load
         p.removeConstraint(fruit.junction, physicsClientId=self.world.client)
         fruit.junction = None
@@ -448,7 +461,7 @@ class AppleBranch:
     # ---- bruises, landing ------------------------------------------------------------------------
     def contact_pressures(self, fruit: Fruit) -> list[tuple[float, float]]:
         """(peak pressure in MPa, normal force in N) of each watched effector link or leaf pressing on the fruit."""
-        points = p.getContactPoints(bodyA=fruit.truth.body, physicsClientId=self.world.client)
+        points = p.getContactPoints(fruit.truth.body, -1, -2, -2, self.world.client)   # positional: faster
         if not points:
             return []
         skins = {w.body: w.skin for w in self.watched}

@@ -101,6 +101,7 @@ PEDUNCLE_RGBA = (0.40, 0.50, 0.22, 1.0)
 CHUTE_RGBA = (0.82, 0.82, 0.78, 1.0)
 GRAVITY = 9.81
 GOLDEN_ANGLE = math.pi * (3.0 - math.sqrt(5.0))
+ORIGIN = (0.0, 0.0, 0.0)
 MAX_SHAPES = 16
 """pybullet's limit on the shapes of one compound (MAX_COMPOUND_COLLISION_SHAPES); more crash it."""
 
@@ -230,11 +231,24 @@ class PepperFruit:
     rest_orientation: tuple[float, float, float, float]
     preload_torque: np.ndarray
     cut: np.ndarray
+    weight: float
+    """(fruit + node mass) g: what the dormant hold carries at rest."""
+    strength: float
+    """F_break of the uncut fibres now (``break_force`` at the counted cut fraction; updated on a cut)."""
     awake: bool = False
     shook: bool = False
     cut_plane: BladeSweep | None = None
     cut_changed: bool = False
     quiet_steps: int = 0
+    # Per-step constants as plain floats, so the awake fruit's step converts nothing.
+    node_rest_xyz: tuple[float, float, float] = field(init=False)
+    preload_xyz: tuple[float, float, float] = field(init=False)
+    rest_inverse: tuple[float, float, float, float] = field(init=False)
+
+    def __post_init__(self) -> None:
+        self.node_rest_xyz = tuple(self.node_rest.tolist())
+        self.preload_xyz = tuple(self.preload_torque.tolist())
+        self.rest_inverse = p.invertTransform([0, 0, 0], self.rest_orientation)[1]
 
     @property
     def cut_fraction(self) -> float:
@@ -349,6 +363,9 @@ class SweetPepperPlant:
         fresh = hits & ~fruit.cut
         if fresh.any():
             fruit.cut |= hits
+            # the cut fraction counted rather than averaged (the same double)
+            fruit.strength = break_force(fruit.peduncle_diameter_mm, self.params.tensile_strength_mpa,
+                                         np.count_nonzero(fruit.cut) / fruit.cut.size)
             fruit.cut_plane, fruit.cut_changed = sweep, True
             self._wake(fruit)
             fruit.truth.extra["cut_fraction"] = fruit.cut_fraction
@@ -370,11 +387,11 @@ class SweetPepperPlant:
     def _effector_tcps(self) -> list[tuple[float, float, float]]:
         """Each watched grasp centre now, in plain floats (the per-step near test needs nothing more)."""
         tcps, cid = [], self.world.client
-        for w in self.watched:
+        for w in self.watched:       # pybullet's positional arguments: keywords are looked up by name
             if w.link < 0:
-                pos, orn = p.getBasePositionAndOrientation(w.body, physicsClientId=cid)
+                pos, orn = p.getBasePositionAndOrientation(w.body, cid)
             else:
-                st = p.getLinkState(w.body, w.link, physicsClientId=cid)
+                st = p.getLinkState(w.body, w.link, 0, 0, cid)
                 pos, orn = st[4], st[5]
             tcps.append(grasp_centre(pos, p.getMatrixFromQuaternion(orn), w.tcp_local))
         return tcps
@@ -404,11 +421,8 @@ class SweetPepperPlant:
         if p.getContactPoints(bodyA=fruit.truth.body, physicsClientId=self.world.client):
             return True
         state = p.getConstraintState(fruit.hold, physicsClientId=self.world.client)
-        weight = self._weight(fruit)
+        weight = fruit.weight
         return abs(math.sqrt(state[0] ** 2 + state[1] ** 2 + state[2] ** 2) - weight) > max(0.5, 0.3 * weight)
-
-    def _weight(self, fruit: PepperFruit) -> float:
-        return (fruit.mass + self.params.node_mass_kg) * GRAVITY
 
     def _wake(self, fruit: PepperFruit) -> None:
         if fruit.hold is not None:
@@ -428,45 +442,49 @@ class SweetPepperPlant:
         if fruit.attach is None:
             self._check_landing(fruit)
             return
-        node_pos = self._apply_springs(fruit)
+        node_pos, lin, ang = self._apply_springs(fruit)
         self._check_break(fruit)
         if fruit.attach is None:
             return
         threshold = self.params.shake_threshold_mm / 1000.0
-        displacement = tie_safe(distance(node_pos, fruit.node_rest.tolist()), (0.001, threshold, threshold / 2.0),
+        displacement = tie_safe(distance(node_pos, fruit.node_rest_xyz), (0.001, threshold, threshold / 2.0),
                                 lambda: np.linalg.norm(np.array(node_pos) - fruit.node_rest))  # node_displacement
         self._check_shake(fruit, displacement)
-        quiet = not is_near and displacement < 0.001 and self._at_rest(fruit)
+        quiet = not is_near and displacement < 0.001 and self._at_rest(lin, ang)
         fruit.quiet_steps = fruit.quiet_steps + 1 if quiet else 0
         if fruit.quiet_steps >= 2 * self.params.sweep_steps:
             self._sleep(fruit)
 
-    def _apply_springs(self, fruit: PepperFruit) -> tuple:
-        """Apply the node's and the peduncle's spring-dampers for the next step; return the node's position.
+    def _apply_springs(self, fruit: PepperFruit) -> tuple[tuple, tuple, tuple]:
+        """Apply the node's and the peduncle's spring-dampers for the next step; return the node's position
+        and the fruit's linear and angular velocity (forces change no state until the next step).
 
         Plain floats, evaluated elementwise in the same order as the array expressions
         ``-k (x - x0) - c v`` (+ the weight on z) and ``-k_b r - c_b omega + preload``, so the forces are
-        the same doubles."""
-        prm, cid = self.params, self.world.client
-        pos, _ = p.getBasePositionAndOrientation(fruit.node, physicsClientId=cid)
-        vel = p.getBaseVelocity(fruit.node, physicsClientId=cid)[0]
+        the same doubles. pybullet's positional arguments: it looks keywords up by name on every call."""
+        prm, cid, body = self.params, self.world.client, fruit.truth.body
+        pos = p.getBasePositionAndOrientation(fruit.node, cid)[0]
+        (x, y, z), (vx, vy, vz) = pos, p.getBaseVelocity(fruit.node, cid)[0]
+        x0, y0, z0 = fruit.node_rest_xyz
         k, c = -prm.plant_stiffness_n_per_m, prm.plant_damping
-        force = [k * (x - x0) - c * v for x, x0, v in zip(pos, fruit.node_rest.tolist(), vel)]
-        force[2] += self._weight(fruit)
-        p.applyExternalForce(fruit.node, -1, force, list(pos), p.WORLD_FRAME, physicsClientId=cid)
-        orn = p.getBasePositionAndOrientation(fruit.truth.body, physicsClientId=cid)[1]
-        omega = p.getBaseVelocity(fruit.truth.body, physicsClientId=cid)[1]
-        inverse = p.invertTransform([0, 0, 0], fruit.rest_orientation)[1]       # _rotation_vector(rest, orn)
-        axis, angle = p.getAxisAngleFromQuaternion(p.multiplyTransforms([0, 0, 0], orn, [0, 0, 0], inverse)[1])
+        force = (k * (x - x0) - c * vx, k * (y - y0) - c * vy, k * (z - z0) - c * vz + fruit.weight)
+        p.applyExternalForce(fruit.node, -1, force, pos, p.WORLD_FRAME, cid)
+        orn = p.getBasePositionAndOrientation(body, cid)[1]
+        lin, omega = p.getBaseVelocity(body, cid)
+        # _rotation_vector(rest, orn)
+        (ax, ay, az), angle = p.getAxisAngleFromQuaternion(p.multiplyTransforms(ORIGIN, orn, ORIGIN,
+                                                                                  fruit.rest_inverse)[1])
         if angle > math.pi:
             angle -= 2.0 * math.pi
+        (wx, wy, wz), (tx, ty, tz) = omega, fruit.preload_xyz
         kb, cb = -prm.peduncle_bending_nm_per_rad, prm.peduncle_damping
-        torque = [kb * (a * angle) - cb * w + t0 for a, w, t0 in zip(axis, omega, fruit.preload_torque.tolist())]
-        p.applyExternalTorque(fruit.truth.body, -1, torque, p.WORLD_FRAME, physicsClientId=cid)
-        return pos
+        torque = (kb * (ax * angle) - cb * wx + tx, kb * (ay * angle) - cb * wy + ty, kb * (az * angle) - cb * wz + tz)
+        p.applyExternalTorque(body, -1, torque, p.WORLD_FRAME, cid)
+        return pos, lin, omega
 
-    def _at_rest(self, fruit: PepperFruit) -> bool:
-        lin, ang = p.getBaseVelocity(fruit.truth.body, physicsClientId=self.world.client)
+    @staticmethod
+    def _at_rest(lin: tuple, ang: tuple) -> bool:
+        """The fruit's linear and angular speed are below 5 mm/s and 0.05 rad/s."""
         return (tie_safe(distance(lin), (0.005,), lambda: np.linalg.norm(lin)) < 0.005
                 and tie_safe(distance(ang), (0.05,), lambda: np.linalg.norm(ang)) < 0.05)
 
@@ -482,13 +500,12 @@ class SweetPepperPlant:
             fruit.shook = False
 
     def _check_break(self, fruit: PepperFruit) -> None:
-        load = self.load(fruit)
-        # self.strength(fruit), with the cut fraction counted rather than averaged (the same double)
-        cut_fraction = np.count_nonzero(fruit.cut) / fruit.cut.size
-        strength = break_force(fruit.peduncle_diameter_mm, self.params.tensile_strength_mpa, cut_fraction)
+        state = p.getConstraintState(fruit.attach, self.world.client)        # self.load(fruit)
+        load = math.sqrt(state[0] ** 2 + state[1] ** 2 + state[2] ** 2)
+        strength = fruit.strength
         if load <= strength:
             return
-        cause = "cut" if strength < 3.0 * self._weight(fruit) and fruit.cut_fraction > 0.0 else "torn"
+        cause = "cut" if strength < 3.0 * fruit.weight and fruit.cut_fraction > 0.0 else "torn"
         p.removeConstraint(fruit.attach, physicsClientId=self.world.client)
         fruit.attach = None
         fruit.truth.attached = False
@@ -800,7 +817,9 @@ def _add_fruit(world: SimWorld, plant: SweetPepperPlant, fruit_id: int, d: _Draf
     fruit = PepperFruit(truth=truth, radius=d.radius, half_height=d.half_height, mass=total,
                         peduncle_diameter_mm=d.diameter_mm, peduncle_length=d.length, node=node, attach=attach,
                         hold=None, node_rest=d.node.copy(), rest_position=d.centre, rest_orientation=_z_to(d.axis),
-                        preload_torque=preload, cut=np.zeros(prm.fibres, dtype=bool))
+                        preload_torque=preload, cut=np.zeros(prm.fibres, dtype=bool),
+                        weight=(total + prm.node_mass_kg) * GRAVITY,
+                        strength=break_force(d.diameter_mm, prm.tensile_strength_mpa))
     plant.fruits.append(fruit)
     plant._sleep(fruit)
 

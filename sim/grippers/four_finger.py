@@ -363,7 +363,7 @@ class FourFingerGripperModel:
                 p.setJointMotorControlArray(self.body, self._rack_list, p.POSITION_CONTROL, targetPositions=racks,
                                             forces=[self.params.servo_stall_force_n] * 4,
                                             positionGains=[self.params.rack_gain] * 4, physicsClientId=cid)
-        states = p.getJointStates(self.body, self._pad_list, physicsClientId=cid)
+        states = p.getJointStates(self.body, self._pad_list, cid)      # positional: faster than keywords
         k, c = self.params.finray_stiffness_n_m, self.params.finray_damping_n_s_m
         forces = [-k * s[0] - c * s[1] for s in states]
         p.setJointMotorControlArray(self.body, self._pad_list, p.TORQUE_CONTROL, forces=forces, physicsClientId=cid)

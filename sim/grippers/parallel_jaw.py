@@ -150,6 +150,9 @@ class JawServo:
         self._setpoint = 0.0
         self._target_q = 0.0
         self._forces = (0.0, 0.0)
+        # the law's constants, each the expression ``step`` and ``_drive`` evaluated every step (the same doubles)
+        self._half_speed = params.closing_speed_mps / 2.0
+        self._v_lim = 1.5 * params.closing_speed_mps / 2.0
 
     @property
     def forces(self) -> np.ndarray:
@@ -182,26 +185,25 @@ class JawServo:
         arrays did it, so the forces are the same doubles."""
         prm = self.params
         (qa, qb), (va, vb) = q, qd
-        ramp = prm.closing_speed_mps / 2.0 * dt
-        self._setpoint += max(-ramp, min(ramp, self._target_q - self._setpoint))
+        ramp = self._half_speed * dt
+        setpoint = self._setpoint + max(-ramp, min(ramp, self._target_q - self._setpoint))
         limit = self.force_limit
         lead = limit / prm.kp + prm.windup_margin_m          # anti-windup: just past saturation
         centre = (qa + qb) / 2.0
-        self._setpoint = min(centre + lead, max(centre - lead, self._setpoint))
-        fa = self._drive(qa, va, limit) + (prm.kc * (qb - qa) + prm.cc * (vb - va))
-        fb = self._drive(qb, vb, limit) + (prm.kc * (qa - qb) + prm.cc * (va - vb))
+        self._setpoint = setpoint = min(centre + lead, max(centre - lead, setpoint))
+        kp, kd, kc, cc = prm.kp, prm.kd, prm.kc, prm.cc
+        fa = self._drive(kp * (setpoint - qa) - kd * va, va, limit) + (kc * (qb - qa) + cc * (vb - va))
+        fb = self._drive(kp * (setpoint - qb) - kd * vb, vb, limit) + (kc * (qa - qb) + cc * (va - vb))
         self._forces = (fa, fb)
         return self._forces
 
-    def _drive(self, q: float, qd: float, limit: float) -> float:
-        """One jaw's servo force: the clamped position loop, faded by the motor's speed limit: from full at
-        1.5 times the jaw speed to none at 3 times, on the jaw's own speed (on the jaws' common speed
-        instead, they still met at 0.6 m/s and went through the pads)."""
-        prm = self.params
-        drive = min(limit, max(-limit, prm.kp * (self._setpoint - q) - prm.kd * qd))
-        v_lim = 1.5 * prm.closing_speed_mps / 2.0
+    def _drive(self, loop: float, qd: float, limit: float) -> float:
+        """One jaw's servo force from its position loop's output ``loop``: clamped, and faded by the motor's
+        speed limit: from full at 1.5 times the jaw speed to none at 3 times, on the jaw's own speed (on
+        the jaws' common speed instead, they still met at 0.6 m/s and went through the pads)."""
+        drive = min(limit, max(-limit, loop))
         along = (1.0 if drive > 0.0 else -1.0 if drive < 0.0 else 0.0) * qd      # np.sign(drive) * qd
-        return drive * min(1.0, max(0.0, 2.0 - along / v_lim))
+        return drive * min(1.0, max(0.0, 2.0 - along / self._v_lim))
 
 
 class ParallelJawModel:
@@ -304,9 +306,9 @@ class ParallelJawModel:
         self.servo.hold(float(q.mean()))
 
     def _on_step(self, world: SimWorld) -> None:
-        (qa, va, *_), (qb, vb, *_) = p.getJointStates(self.body, self._jaw_list, physicsClientId=world.client)
+        (qa, va, *_), (qb, vb, *_) = p.getJointStates(self.body, self._jaw_list, world.client)  # positional: faster
         forces = self.servo.step((qa, qb), (va, vb), world.dt)
-        p.setJointMotorControlArray(self.body, self._jaw_list, p.TORQUE_CONTROL, forces=list(forces),
+        p.setJointMotorControlArray(self.body, self._jaw_list, p.TORQUE_CONTROL, forces=forces,
                                     physicsClientId=world.client)
 
     # ---- state for sensors, tests and the tool frame ------------------------------------------
@@ -326,9 +328,9 @@ class ParallelJawModel:
 
     def jaw_contacts(self, jaw: int) -> list[tuple]:
         """pybullet contact points of a jaw with other bodies and with the other jaw (not the palm)."""
-        link = self.jaw_links[jaw]
-        return [cp for cp in p.getContactPoints(bodyA=self.body, linkIndexA=link, physicsClientId=self.world.client)
-                if not (cp[2] == self.body and cp[4] == -1)]
+        body = self.body          # pybullet's positional arguments (bodyA, bodyB, linkIndexA, linkIndexB): faster
+        return [cp for cp in p.getContactPoints(body, -1, self.jaw_links[jaw], -2, self.world.client)
+                if not (cp[2] == body and cp[4] == -1)]
 
     def squeeze_force(self, jaw: int = 0) -> float:
         """Total normal force on a jaw's contacts (N): the squeeze the jaw applies."""

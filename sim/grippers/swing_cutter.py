@@ -153,6 +153,7 @@ class SwingCutterModel:
         self._stroke_start = 0.0
         self._stroke_slide: int | None = None
         self._shown: tuple[int, float] | None = None
+        self._seen: tuple[float, float] | None = None
         self.body = self._build(mounted_pose(world, mount, offset))
         self._mount = weld(self.world.client, self.body, mount, offset)
         world.add_step_hook(self._on_step)
@@ -264,6 +265,10 @@ class SwingCutterModel:
 
     def _show(self, body: int) -> None:
         """Put the kinematic carriage and blade links where the slide and stroke are (only on change)."""
+        seen = (self.stepper._position, self.phi)        # unchanged, so is the step count: a cheaper test
+        if seen == self._seen:
+            return
+        self._seen = seen
         shown = (self.stepper.position, self.phi)
         if shown == self._shown:
             return

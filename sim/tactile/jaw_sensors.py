@@ -84,9 +84,15 @@ class JawSensorModel:
 
     def sample(self) -> JawReading:
         """Take a reading now (the step hook calls this at the sensor rate)."""
-        clean = self.clean_forces()
-        noisy = clean + self.world.rng.normal(0.0, self.noise_n, JAW_SENSOR_COUNT) if self.noise_n > 0 else clean
-        reading = JawReading(stamp=round(self.world.time, 9), forces=np.clip(noisy, 0.0, self.saturation_n),
+        loads = self.pad_loads()
+        if self.noise_n > 0:
+            noise = self.world.rng.normal(0.0, self.noise_n, JAW_SENSOR_COUNT)
+            # with nothing on the pad, zeros + noise is the noise itself (numpy draws 0.0 + scale z, never -0.0)
+            noisy = self._forces(loads) + noise if loads else noise
+        else:
+            noisy = self._forces(loads)
+        # the array's own clip: np.clip calls it, through a Python wrapper that costs as much as the clipping
+        reading = JawReading(stamp=round(self.world.time, 9), forces=noisy.clip(0.0, self.saturation_n),
                              threshold_n=self.threshold_n, seq=self._seq)
         self._seq += 1
         return reading
@@ -116,8 +122,12 @@ class JawSensorModel:
 
     def clean_forces(self) -> np.ndarray:
         """Noise-free sensor forces (N) from the present contacts."""
+        return self._forces(self.pad_loads())
+
+    def _forces(self, loads: list[tuple[float, float, float]]) -> np.ndarray:
+        """Noise-free sensor forces (N) of the patches ``loads`` (``pad_loads``)."""
         forces = np.zeros(JAW_SENSOR_COUNT)
-        for lo, hi, load in self.pad_loads():
+        for lo, hi, load in loads:
             overlap = np.clip(np.minimum(hi, self._sensors[:, 1]) - np.maximum(lo, self._sensors[:, 0]), 0.0, None)
             forces += load * overlap / (hi - lo)
         return forces

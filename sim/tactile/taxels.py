@@ -108,9 +108,10 @@ class TaxelModel:
 
     # ---- sampling -----------------------------------------------------------------------------
     def _on_step(self, world: SimWorld) -> None:
-        if world.time + 1e-9 >= self._seq * self.period_s:
+        now = world.time + 1e-9                            # sampling leaves the clock alone
+        if now >= self._seq * self.period_s:
             self._pending.append(self.sample())
-        while self._pending and self._pending[0].stamp + self.latency_s <= world.time + 1e-9:
+        while self._pending and self._pending[0].stamp + self.latency_s <= now:
             self._latest = self._pending.popleft()
 
     def sample(self) -> TaxelFrame:
