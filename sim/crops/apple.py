@@ -73,7 +73,7 @@ import pybullet as p
 
 from harvest_bt.sim import props
 from harvest_bt.sim.grippers.four_finger import SkinContact
-from harvest_bt.sim.crops.common import EffectorsNow, disturbance_ranges, draw, field_of, grasp_centre, points_near
+from harvest_bt.sim.crops.common import EffectorsNow, NearTest, disturbance_ranges, draw, field_of, grasp_centre
 from harvest_bt.sim.world import FruitTruth, SimWorld
 from harvest_bt.typecheck import dataclass_from_mapping
 
@@ -267,7 +267,7 @@ class AppleBranch:
         self.branch_body = -1
         self.crate: props.Crate | None = None
         self.floor_body = -1
-        self._rest: list[tuple[float, float, float]] | None = None
+        self._rest: NearTest | None = None
         self._leaf_bodies: set[int] = set()
         world.add_step_hook(self._on_step)
 
@@ -327,9 +327,10 @@ class AppleBranch:
 
     def _near_effector(self, centres: list[tuple[float, float, float]]) -> list[bool]:
         """Per fruit: is a watched grasp centre within the wake radius of its rest position? (plain floats)"""
-        if self._rest is None or len(self._rest) != len(self.fruits):
-            self._rest = [tuple(float(v) for v in f.truth.extra["rest_position"]) for f in self.fruits]
-        return points_near(self._rest, centres, self.params.wake_radius_m)
+        if self._rest is None or len(self._rest.points) != len(self.fruits):
+            self._rest = NearTest([tuple(float(v) for v in f.truth.extra["rest_position"]) for f in self.fruits],
+                                  self.params.wake_radius_m)
+        return self._rest(centres)
 
     def _junction_load(self, fruit: Fruit) -> float:
         if fruit.junction is None:

@@ -62,6 +62,27 @@ def points_near(points: Sequence[tuple[float, float, float]], centres: Sequence[
     return near
 
 
+class NearTest:
+    """``points_near`` for fixed ``points`` and ``radius``, skipping the centres far from them all.
+
+    A centre more than ``radius`` + ``margin_m`` beyond the sphere that bounds the points is within
+    ``radius`` of none of them, and the margin is far above the rounding of the plain-float sums, so
+    leaving it out changes no answer (a NaN centre, never near, is left out too)."""
+
+    def __init__(self, points: Sequence[tuple[float, float, float]], radius: float, margin_m: float = 1e-6) -> None:
+        self.points, self.radius = list(points), radius
+        n = max(1, len(self.points))
+        self._centre = tuple(sum(q[k] for q in self.points) / n for k in range(3))
+        reach = max((distance(q, self._centre) for q in self.points), default=0.0) + radius + margin_m
+        self._reach2 = reach * reach
+
+    def __call__(self, centres: Sequence[tuple[float, float, float]]) -> list[bool]:
+        cx, cy, cz = self._centre
+        reach2 = self._reach2
+        close = [t for t in centres if (t[0] - cx) ** 2 + (t[1] - cy) ** 2 + (t[2] - cz) ** 2 <= reach2]
+        return points_near(self.points, close, self.radius)
+
+
 NEAR_TIE_M = 1e-9
 """How near a limit a plain-float distance must lie for ``tie_safe`` to ask for the numpy one: plain
 sums and numpy's (BLAS, with fused multiply-adds) differ by a few units in the last place, about 1e-16 m

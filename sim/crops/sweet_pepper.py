@@ -88,7 +88,7 @@ import pybullet as p
 
 from harvest_bt.sim import props
 from harvest_bt.sim.grippers.swing_cutter import BladeSweep
-from harvest_bt.sim.crops.common import (disturbance_ranges, distance, draw, field_of, grasp_centre, points_near,
+from harvest_bt.sim.crops.common import (NearTest, disturbance_ranges, distance, draw, field_of, grasp_centre,
                                          tie_safe)
 from harvest_bt.sim.world import FruitTruth, SimWorld
 from harvest_bt.typecheck import dataclass_from_mapping
@@ -302,7 +302,7 @@ class SweetPepperPlant:
         self.crate: props.Crate | None = None
         self.chute: RecoveryChute | None = None
         self._offsets = fibre_offsets(params.fibres)
-        self._picking: list[tuple[float, float, float]] | None = None
+        self._picking: NearTest | None = None
         world.add_step_hook(self._on_step)
 
     # ---- wiring -------------------------------------------------------------------------------
@@ -398,9 +398,10 @@ class SweetPepperPlant:
 
     def _near(self, tcps: list) -> list[bool]:
         """Per fruit: is a watched grasp centre within the wake radius of its picking point? (plain floats)"""
-        if self._picking is None or len(self._picking) != len(self.fruits):
-            self._picking = [tuple(float(v) for v in f.truth.extra["picking_point"]) for f in self.fruits]
-        return points_near(self._picking, tcps, self.params.wake_radius_m)
+        if self._picking is None or len(self._picking.points) != len(self.fruits):
+            self._picking = NearTest([tuple(float(v) for v in f.truth.extra["picking_point"]) for f in self.fruits],
+                                     self.params.wake_radius_m)
+        return self._picking(tcps)
 
     def _on_step(self, world: SimWorld) -> None:
         near = self._near(self._effector_tcps())
@@ -418,9 +419,10 @@ class SweetPepperPlant:
 
     def _hold_disturbed(self, fruit: PepperFruit) -> bool:
         """Something touches the dormant fruit, or its hold carries other than its weight."""
-        if p.getContactPoints(bodyA=fruit.truth.body, physicsClientId=self.world.client):
+        cid = self.world.client                  # positional arguments: faster than keywords
+        if p.getContactPoints(fruit.truth.body, -1, -2, -2, cid):
             return True
-        state = p.getConstraintState(fruit.hold, physicsClientId=self.world.client)
+        state = p.getConstraintState(fruit.hold, cid)
         weight = fruit.weight
         return abs(math.sqrt(state[0] ** 2 + state[1] ** 2 + state[2] ** 2) - weight) > max(0.5, 0.3 * weight)
 

@@ -397,6 +397,16 @@ class FourFingerGripperModel:
         return [cp for cp in p.getContactPoints(bodyA=self.body, linkIndexA=self.pad_links[finger],
                                                 physicsClientId=self.world.client) if cp[2] != self.body]
 
+    def all_contact_points(self) -> list[list[tuple]]:
+        """``contact_points`` of every finger from one contact query of the body, split by pad link in
+        pybullet's order (positional arguments: bodyA, bodyB, linkIndexA, linkIndexB)."""
+        body = self.body
+        pads: dict[int, list[tuple]] = {link: [] for link in self.pad_links}
+        for cp in p.getContactPoints(body, -1, -2, -2, self.world.client):
+            if cp[2] != body and cp[3] in pads:
+                pads[cp[3]].append(cp)
+        return list(pads.values())
+
     def pad_frame(self, finger: int) -> tuple[np.ndarray, np.ndarray]:
         """World position and rotation of a pad's link frame: origin on the face's centre, +x inwards,
         +z along the finger towards its tip, -y counter-clockwise about the approach axis."""

@@ -96,6 +96,8 @@ class TaxelModel:
         self._s, self._u = cell_grid(gripper.params.pad_length_m)
         self._spheres: dict[int, float | None] = {}
         self._stuck: dict[int, list[int]] | None = None     # welded bodies, cached while a frame is sampled
+        self._pads: list[list[tuple]] | None = None         # the fingers' contact points, the same
+        self._draws = np.empty(TAXEL_SHAPE)
         self._seq = 0
         self._pending: deque[TaxelFrame] = deque()
         self._latest: TaxelFrame | None = None
@@ -124,7 +126,8 @@ class TaxelModel:
             raw = self.readings(clean)
             pressure = self._pressure_mpa(raw)
         else:
-            self._noise()
+            # the draws of _noise() (normal(0, 1) is 0 + 1 z of the same z), which this frame does not use
+            self.world.rng.standard_normal(TAXEL_SHAPE, out=self._draws)
             raw, pressure = self._unloaded[0].copy(), self._unloaded[1].copy()
         frame = TaxelFrame(stamp=round(self.world.time, 9), raw=raw, pressure_mpa=pressure, seq=self._seq)
         self._seq += 1
@@ -170,7 +173,8 @@ class TaxelModel:
         """The noise-free frame, and whether any finger carries a load (else the frame is all zeros)."""
         frame = np.zeros(TAXEL_SHAPE)
         loaded = False
-        self._stuck = self._stuck_bodies()         # one pass over the constraints for the four fingers
+        # one pass over the constraints and one contact query for the four fingers
+        self._stuck, self._pads = self._stuck_bodies(), self.gripper.all_contact_points()
         try:
             for k in range(FINGERS):
                 forces = self._loaded_finger_forces(k)
@@ -178,15 +182,15 @@ class TaxelModel:
                     frame[:, ARRAY_SIZE * k:ARRAY_SIZE * (k + 1)] = forces
                     loaded = True
         finally:
-            self._stuck = None
+            self._stuck = self._pads = None
         return frame, loaded
 
     def _stuck_bodies(self) -> dict[int, list[int]]:
         """Per gripper link, the bodies welded to it (a fixed constraint from the link), in constraint order."""
         cid, body = self.world.client, self.gripper.body
         stuck: dict[int, list[int]] = {}
-        for i in range(p.getNumConstraints(physicsClientId=cid)):
-            info = p.getConstraintInfo(p.getConstraintUniqueId(i, physicsClientId=cid), physicsClientId=cid)
+        for i in range(p.getNumConstraints(cid)):              # positional arguments: faster than keywords
+            info = p.getConstraintInfo(p.getConstraintUniqueId(i, cid), cid)
             if info[0] == body and info[4] == p.JOINT_FIXED and info[2] != body:
                 stuck.setdefault(info[1], []).append(info[2])
         return stuck
@@ -196,7 +200,7 @@ class TaxelModel:
         leaf welded to the silicone) with anything but the gripper."""
         cid, body = self.world.client, self.gripper.body
         link = self.gripper.pad_links[finger]
-        points = self.gripper.contact_points(finger)
+        points = list(self._pads[finger]) if self._pads is not None else self.gripper.contact_points(finger)
         stuck = self._stuck if self._stuck is not None else self._stuck_bodies()
         for other in stuck.get(link, ()):
             points += [cp for cp in p.getContactPoints(bodyA=other, physicsClientId=cid) if cp[2] != body]
