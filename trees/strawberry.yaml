@@ -12,7 +12,7 @@ params:
   approach_m: 0.0812        # 1.2 mm past the centre: the plant gives way as the gripper arrives (to 80 mm, all
                             # eq. 1 firings of 10 episodes had the fruit 2.6-3.6 mm towards the fingertips)
   approach_speed_m_s: 0.25
-  preshape_gap_m: 0.008     # the fingers close to this gap around the fruit on the way (clear of a fruit a few mm off)
+  preshape_gap_m: 0.006     # the fingers close to this gap around the fruit on the way (clear of a fruit a few mm off)
   detach_angle_deg: 60      # technique B: bend the stem this far towards the sepal...
   detach_retract_m: 0.05    # ...then pull back this far
 
@@ -50,7 +50,7 @@ subtrees:
 
   pick_fruit:
     params: {force_ref: 6.0, attempts: 4, standoff_m: 0.08, approach_m: 0.08, approach_speed_m_s: 0.15,
-             preshape_gap_m: 0.008, detach_angle_deg: 60.0, detach_retract_m: 0.05}
+             preshape_gap_m: 0.006, detach_angle_deg: 60.0, detach_retract_m: 0.05}
     root:
       sequence:
         - plan_approach: {target: "{target}", standoff_m: $standoff_m, trajectory: "{approach_path}",

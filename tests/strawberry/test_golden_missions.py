@@ -21,7 +21,7 @@ CASES = {
     "correct": ("strawberry_correct", 0, {}),
     "offset": ("strawberry_offset", 1, {}),
     "uneven": ("strawberry_uneven", 0, {}),
-    "not_graspable": ("strawberry_uneven", 7, {"grasp_attempts": 2}),
+    "not_graspable": ("strawberry_uneven", 6, {"grasp_attempts": 2}),
 }
 
 
