@@ -78,9 +78,12 @@ class NearTest:
 
     def __call__(self, centres: Sequence[tuple[float, float, float]]) -> list[bool]:
         cx, cy, cz = self._centre
-        reach2 = self._reach2
-        close = [t for t in centres if (t[0] - cx) ** 2 + (t[1] - cy) ** 2 + (t[2] - cz) ** 2 <= reach2]
-        return points_near(self.points, close, self.radius)
+        close = []
+        for t in centres:
+            dx, dy, dz = t[0] - cx, t[1] - cy, t[2] - cz
+            if dx * dx + dy * dy + dz * dz <= self._reach2:
+                close.append(t)
+        return points_near(self.points, close, self.radius) if close else [False] * len(self.points)
 
 
 NEAR_TIE_M = 1e-9

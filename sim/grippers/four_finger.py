@@ -366,7 +366,9 @@ class FourFingerGripperModel:
         states = p.getJointStates(self.body, self._pad_list, cid)      # positional: faster than keywords
         k, c = self.params.finray_stiffness_n_m, self.params.finray_damping_n_s_m
         forces = [-k * s[0] - c * s[1] for s in states]
-        p.setJointMotorControlArray(self.body, self._pad_list, p.TORQUE_CONTROL, forces=forces, physicsClientId=cid)
+        # all positional (keywords are looked up by name); in torque mode pybullet uses only the forces
+        p.setJointMotorControlArray(self.body, self._pad_list, p.TORQUE_CONTROL, forces, forces, forces, forces, forces,
+                                    cid)
 
     def _on_step(self, world: SimWorld) -> None:
         self.servos.advance(world.dt)

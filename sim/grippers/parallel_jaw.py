@@ -308,8 +308,9 @@ class ParallelJawModel:
     def _on_step(self, world: SimWorld) -> None:
         (qa, va, *_), (qb, vb, *_) = p.getJointStates(self.body, self._jaw_list, world.client)  # positional: faster
         forces = self.servo.step((qa, qb), (va, vb), world.dt)
-        p.setJointMotorControlArray(self.body, self._jaw_list, p.TORQUE_CONTROL, forces=forces,
-                                    physicsClientId=world.client)
+        # all positional (keywords are looked up by name); in torque mode pybullet uses only the forces
+        p.setJointMotorControlArray(self.body, self._jaw_list, p.TORQUE_CONTROL, forces, forces, forces, forces, forces,
+                                    world.client)
 
     # ---- state for sensors, tests and the tool frame ------------------------------------------
     def pose(self) -> tuple[np.ndarray, np.ndarray]:
