@@ -9,8 +9,9 @@ them by how far outside the fruit's expected surface they met it.
 
 Why: a hanging fruit off the gripper's axis is pushed aside by the first finger that meets it with
 a tenth of a newton while the others are still millimetres away. The force loop's quasi-static
-closing then took 2-4 s to reach the other side, and the yield check fired uneven in 10 of 40
-grasps (each costing a release, a reposition and a regrasp). Centred first, none fired.
+closing then took 2-4 s to reach the other side, and the yield check fired uneven on 11 of the 59
+grasps of seeds 0-9 of the standard mission (each costing a release, a reposition and a regrasp).
+Centred first, none fired.
 
 Run it right after ``preshape`` stopped on contact: the move takes the touching pads away from the
 fruit along their normals, so nothing is dragged. Does not count as a criterion's reposition.

@@ -54,9 +54,9 @@ class DepositParams(PlanningParams):
 @register_leaf("deposit")
 class Deposit(PlannedMove):
     """Plans and moves over the crate (tool pointing down, low over the rim), opens the gripper (a
-    stepper gripper just wider than the fruit), rises once the pads are clear of it, and when the fruit has had
-    time to settle looks into the crate with the camera: the fruit counts as deposited only if a
-    ripe fruit of the crop is seen inside the crate's footprint, below its rim.
+    stepper gripper just wider than the fruit), rises once the pads are clear of it, and when the
+    fruit has had time to settle looks into the crate with the camera: the fruit counts as deposited
+    only if a ripe fruit of the crop is seen inside the crate's footprint, below its rim.
 
     The crate's place comes from the ``workcell`` capability (a surveyed fixture, not perception).
     The held fruit and whatever is within 3 cm of the tool are left out of the planning world.

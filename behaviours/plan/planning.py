@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import functools
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -81,7 +82,7 @@ def planning_bounds(arm: Any, start: np.ndarray, window: float,
     return lower.tolist(), upper.tolist()
 
 
-def free_state_near(start: np.ndarray, valid: Any, radius: float, tries: int, seed: int,
+def free_state_near(start: np.ndarray, valid: Callable[[np.ndarray], bool], radius: float, tries: int, seed: int,
                     lower: np.ndarray, upper: np.ndarray) -> np.ndarray | None:
     """A valid state near ``start``: random directions at distances growing to ``radius``, first found."""
     rng = np.random.default_rng(seed)
