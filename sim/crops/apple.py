@@ -234,6 +234,11 @@ class Watched:
     tcp_local: np.ndarray
     fingers: tuple[tuple[float, int], ...]
     skin: SkinContact
+    lever: float = field(init=False)
+    """The grasp centre's distance from the link frame's origin."""
+
+    def __post_init__(self) -> None:
+        self.lever = float(np.linalg.norm(self.tcp_local))
 
 
 def _frame(world: SimWorld, body: int, link: int) -> tuple[np.ndarray, np.ndarray]:
@@ -309,8 +314,13 @@ class AppleBranch:
 
     def _on_step(self, world: SimWorld) -> None:
         poses = self._effector_poses()
-        centres = [grasp_centre(pos, m, w.tcp_local) for w, (pos, m) in zip(self.watched, poses)]
-        near = self._near_effector(centres)
+        test = self._wake_test()
+        if all(test.beyond(pos, w.lever) for w, (pos, _) in zip(self.watched, poses)):
+            centres = None                  # every grasp centre is far from every fruit: computed if needed
+            near = [False] * len(self.fruits)
+        else:
+            centres = self._centres(poses)
+            near = test(centres)
         sweep = world.steps % self.params.sweep_steps == 0
         effectors = None                # built only when a fruit is awake
         for fruit, is_near in zip(self.fruits, near):
@@ -322,15 +332,19 @@ class AppleBranch:
                 if not fruit.awake:
                     continue
             if effectors is None:
-                effectors = EffectorsNow(centres, lambda: self._effector_frames(poses), tcp_item=1)
+                effectors = EffectorsNow(self._centres(poses) if centres is None else centres,
+                                         lambda: self._effector_frames(poses), tcp_item=1)
             self._update(fruit, effectors)
 
-    def _near_effector(self, centres: list[tuple[float, float, float]]) -> list[bool]:
+    def _centres(self, poses: list[tuple[tuple, tuple]]) -> list[tuple[float, float, float]]:
+        return [grasp_centre(pos, m, w.tcp_local) for w, (pos, m) in zip(self.watched, poses)]
+
+    def _wake_test(self) -> NearTest:
         """Per fruit: is a watched grasp centre within the wake radius of its rest position? (plain floats)"""
         if self._rest is None or len(self._rest.points) != len(self.fruits):
             self._rest = NearTest([tuple(float(v) for v in f.truth.extra["rest_position"]) for f in self.fruits],
                                   self.params.wake_radius_m)
-        return self._rest(centres)
+        return self._rest
 
     def _junction_load(self, fruit: Fruit) -> float:
         if fruit.junction is None:

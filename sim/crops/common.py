@@ -73,8 +73,14 @@ class NearTest:
         self.points, self.radius = list(points), radius
         n = max(1, len(self.points))
         self._centre = tuple(sum(q[k] for q in self.points) / n for k in range(3))
-        reach = max((distance(q, self._centre) for q in self.points), default=0.0) + radius + margin_m
-        self._reach2 = reach * reach
+        self._reach = max((distance(q, self._centre) for q in self.points), default=0.0) + radius + margin_m
+        self._reach2 = self._reach * self._reach
+
+    def beyond(self, position: Sequence[float], lever: float) -> bool:
+        """Is every centre within ``lever`` of ``position`` (a grasp centre ``lever`` from its link frame's
+        origin) far from all the points, so that the centre need not be computed?"""
+        dx, dy, dz = position[0] - self._centre[0], position[1] - self._centre[1], position[2] - self._centre[2]
+        return dx * dx + dy * dy + dz * dz > (self._reach + lever) ** 2
 
     def __call__(self, centres: Sequence[tuple[float, float, float]]) -> list[bool]:
         cx, cy, cz = self._centre

@@ -260,6 +260,11 @@ class Watched:
     body: int
     link: int
     tcp_local: np.ndarray
+    lever: float = field(init=False)
+    """The grasp centre's distance from the link frame's origin."""
+
+    def __post_init__(self) -> None:
+        self.lever = float(np.linalg.norm(self.tcp_local))
 
 
 @dataclass(frozen=True)
@@ -384,8 +389,12 @@ class SweetPepperPlant:
             self._damage(fruit, 0.0, "blade")
 
     # ---- per step -----------------------------------------------------------------------------
-    def _effector_tcps(self) -> list[tuple[float, float, float]]:
-        """Each watched grasp centre now, in plain floats (the per-step near test needs nothing more)."""
+    def _near(self) -> list[bool]:
+        """Per fruit: is a watched grasp centre within the wake radius of its picking point now? (plain
+        floats; the centre of an effector whose link is far from every fruit is not computed)"""
+        if self._picking is None or len(self._picking.points) != len(self.fruits):
+            self._picking = NearTest([tuple(float(v) for v in f.truth.extra["picking_point"]) for f in self.fruits],
+                                     self.params.wake_radius_m)
         tcps, cid = [], self.world.client
         for w in self.watched:       # pybullet's positional arguments: keywords are looked up by name
             if w.link < 0:
@@ -393,18 +402,12 @@ class SweetPepperPlant:
             else:
                 st = p.getLinkState(w.body, w.link, 0, 0, cid)
                 pos, orn = st[4], st[5]
-            tcps.append(grasp_centre(pos, p.getMatrixFromQuaternion(orn), w.tcp_local))
-        return tcps
-
-    def _near(self, tcps: list) -> list[bool]:
-        """Per fruit: is a watched grasp centre within the wake radius of its picking point? (plain floats)"""
-        if self._picking is None or len(self._picking.points) != len(self.fruits):
-            self._picking = NearTest([tuple(float(v) for v in f.truth.extra["picking_point"]) for f in self.fruits],
-                                     self.params.wake_radius_m)
+            if not self._picking.beyond(pos, w.lever):
+                tcps.append(grasp_centre(pos, p.getMatrixFromQuaternion(orn), w.tcp_local))
         return self._picking(tcps)
 
     def _on_step(self, world: SimWorld) -> None:
-        near = self._near(self._effector_tcps())
+        near = self._near()
         sweep = world.steps % self.params.sweep_steps == 0
         for fruit, is_near in zip(self.fruits, near):
             truth = fruit.truth
