@@ -9,8 +9,8 @@ params:
   force_ref: 6.0            # F_ref of Algorithm 1 (N)
   grasp_attempts: 6         # grasps per fruit: the first, then at most 5 repositions
   standoff_m: 0.08          # pre-grasp distance from the fruit's centre
-  approach_m: 0.0812        # 1.2 mm past the centre: the plant gives way as the gripper arrives (to 80 mm, all
-                            # eq. 1 firings of 10 episodes had the fruit 2.6-3.6 mm towards the fingertips)
+  approach_m: 0.0812        # 1.2 mm past the centre: the plant gives way as the gripper arrives (approaching
+                            # 80 mm, every eq. 1 firing of seeds 0-9 had the fruit 2.6-3.6 mm towards the tips)
   approach_speed_m_s: 0.25
   preshape_gap_m: 0.006     # the fingers close to this gap around the fruit on the way (clear of a fruit a few mm off)
   detach_angle_deg: 60      # technique B: bend the stem this far towards the sepal...
