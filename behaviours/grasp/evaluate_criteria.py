@@ -194,7 +194,7 @@ class EvaluateCriteria(Leaf):
         diffs = self._differences(frame.data)
         self._last = (moments, diffs, f_eq)
         if self._one_sided is not None:
-            return self._fire("uneven", frame.data, moments, diffs, f_eq, move=list(map(float, self._one_sided)))
+            return self._fire("uneven", frame.data, moments, diffs, f_eq, move=self._one_sided.tolist())
         fired = self._fired(moments, diffs, f_eq, frame.data)
         if fired is None:
             self.write("force_ref", self.params.f_ref)

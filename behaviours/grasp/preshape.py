@@ -36,7 +36,7 @@ from typing import Any
 import numpy as np
 from py_trees.common import Status
 
-from harvest_bt.behaviours.grasp.tactile import FrameReader, finger_directions, pad_steps_per_m
+from harvest_bt.behaviours.grasp.tactile import FrameReader, finger_directions, pad_steps_per_m, uneven_reposition
 from harvest_bt.behaviours.regulate.pps_forces import EQ4_WEIGHTS, finger_totals
 from harvest_bt.leaf import Leaf, Port
 from harvest_bt.registry import register_leaf
@@ -146,9 +146,8 @@ class Preshape(Leaf):
         if shares.min() >= 0.5 * shares.max():
             return [0.0, 0.0, 0.0]                 # all three touch: centred
         outside = max(0.0, (self.goal - self.gripper.position_steps()) / pad_steps_per_m(self.gripper))
+        unit = np.asarray(uneven_reposition(totals[:, None, None], 1.0))    # Section 3.3's direction
         directions = finger_directions()
-        towards = (shares - shares.mean()) @ directions
-        unit = towards / max(float(np.linalg.norm(towards)), 1e-12)
         touching = shares >= 0.5 * shares.max()
         reach = float(max(directions[touching] @ unit))
         move = min(self.params.max_centring_m, outside / max(reach, 0.5))
