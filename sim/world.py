@@ -7,6 +7,14 @@ domain events (detach, damage, lost, ...) that the runtime drains into the tick 
 Models that must act every physics step (detachment checks, damage checks, sensor sampling) register
 a step hook; they run in registration order after each ``stepSimulation``, so the order is
 deterministic.
+
+Bodies at rest may sleep (``allow_sleeping``): bullet then leaves them out of the solver until an awake
+body touches them, which is where most of a crop world's step goes otherwise (each dormant fruit's
+constraints are solved with 50 iterations every step, to keep it where it is). A sleeping body ignores
+applied forces and velocity resets (measured), and bullet puts it to sleep with whatever velocity it
+has (``btMultiBody::goToSleep`` only clears a flag). So a model allows sleeping only for a body it has
+stopped and holds still, and ``keep_awake``s what it moves or loads itself; a script that pushes a
+body should keep it awake first.
 """
 
 from __future__ import annotations
@@ -73,6 +81,12 @@ def gui_unavailable() -> str | None:
     return None
 
 
+SLEEP_MOTION = 1e-4
+"""A sleep-enabled body falls asleep once v^2 + omega^2 + its joint rates^2 (SI units) stayed below this
+for 2 s (bullet's timeout): about 1 cm/s. Bullet's default, 0.05 (22 cm/s), would freeze a fruit
+mid-swing."""
+
+
 class SimWorld:
     """A pybullet episode in DIRECT mode (GUI on request) with a fixed physics step.
 
@@ -110,6 +124,18 @@ class SimWorld:
     def add_step_hook(self, hook: StepHook) -> None:
         """Call ``hook(world)`` after every physics step, in registration order."""
         self._hooks.append(hook)
+
+    def allow_sleeping(self, body: int) -> None:
+        """Let bullet put ``body`` to sleep once it rests (``SLEEP_MOTION``); contact with an awake body
+        wakes it. For a body its model holds still (see the module docstring)."""
+        p.changeDynamics(body, -1, activationState=p.ACTIVATION_STATE_ENABLE_SLEEPING, sleepThreshold=SLEEP_MOTION,
+                         physicsClientId=self.client)
+
+    def keep_awake(self, body: int) -> None:
+        """Wake ``body`` and keep it awake: for a body its model moves or loads itself (a reset pose, a
+        spring force), which a sleeping body would ignore."""
+        p.changeDynamics(body, -1, activationState=p.ACTIVATION_STATE_WAKE_UP | p.ACTIVATION_STATE_DISABLE_SLEEPING,
+                         physicsClientId=self.client)
 
     def step(self, n: int = 1) -> None:
         client, hooks = self.client, self._hooks

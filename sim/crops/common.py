@@ -114,6 +114,12 @@ def tie_safe(plain: float, limits: Sequence[float], exact: Callable[[], float]) 
     return plain
 
 
+def at_rest(lin: Sequence[float], ang: Sequence[float]) -> bool:
+    """A body's linear and angular speed (pybullet's base velocity) are below 5 mm/s and 0.05 rad/s."""
+    return (tie_safe(distance(lin), (0.005,), lambda: np.linalg.norm(lin)) < 0.005
+            and tie_safe(distance(ang), (0.05,), lambda: np.linalg.norm(ang)) < 0.05)
+
+
 class EffectorsNow:
     """The watched effectors in one physics step: their grasp centres in plain floats, and their numpy
     frames, built on first use by ``build_frames()`` (each a crop's own tuple, whose item ``tcp_item``

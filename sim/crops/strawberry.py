@@ -46,10 +46,16 @@ Model of one fruit (SI units; the scenario gives millimetres and grams):
 * lost / deposited: a detached fruit that comes to rest inside the crate is ``deposited``; one that
   reaches the floor outside it (or falls below it) is ``lost``.
 
-Cost: a fruit is *awake* while a watched effector is within ``wake_radius_m``, while it is loaded
-beyond 1.5 times its weight (checked for every fruit every ``sweep_steps`` steps) and after it is
-detached until it settles. Only awake fruits are checked every step; a dormant fruit carries just its
-own weight, far below any threshold.
+Cost: a fruit is *awake* while a watched effector is within ``wake_radius_m``, while the force that
+holds it differs from its weight by more than ``WAKE_DEVIATION`` of it (a pull, a lift, a knock, a swing),
+and after it is detached until it lands; it goes dormant once none of these has held for
+``QUIET_STEPS`` steps with the fruit at rest. Only awake fruits get the detachment and damage checks
+and the stem's spring; a dormant fruit carries just its weight, far below any threshold. It is held
+where it rests by a fixed constraint (its stem's motor off, the stem hanging between two fixed ends)
+and costs one load reading per step, and bullet may put it and its stem to sleep
+(``SimWorld.allow_sleeping``: a body must be still for that). A disturbance of the hold wakes the fruit
+in that step: the hold goes and the stem's spring takes the load. Built, a stem is stretched by the
+weight it carries, so its spring starts in balance.
 
 Events (``world.emit``): ``detach`` (fruit, force_n, bend_deg), ``damage`` (fruit, force_n, cause),
 ``deposit`` (fruit), ``lost`` (fruit).
@@ -66,7 +72,8 @@ import numpy as np
 import pybullet as p
 
 from harvest_bt.sim import props
-from harvest_bt.sim.crops.common import EffectorsNow, disturbance_ranges, draw, field_of, grasp_centre, points_near
+from harvest_bt.sim.crops.common import (EffectorsNow, at_rest, disturbance_ranges, draw, field_of, grasp_centre,
+                                         points_near)
 from harvest_bt.sim.world import FruitTruth, SimWorld
 from harvest_bt.typecheck import dataclass_from_mapping
 
@@ -87,8 +94,11 @@ DAMAGE_FORCE_N = 10.0
 """Table II: grip force above which the fruit is damaged."""
 STEM_DAMPING_NS_M = 3.0
 """Sets how fast the stem's spring pulls back (speed = k x / c); its force stays capped at k x."""
-WAKE_LOAD = 1.5
-"""A dormant fruit wakes once its stem carries this many times its weight (checked every sweep)."""
+WAKE_DEVIATION = 0.5
+"""A dormant fruit wakes once the force on its calyx joint differs from its weight (straight down) by
+this fraction of the weight: a pull or a lift of half its weight, or a swing of about 30 deg."""
+QUIET_STEPS = 48
+"""An awake fruit goes dormant after this many steps (0.2 s) undisturbed and at rest with no effector near."""
 
 
 def tension_strength(stem_diameter_mm: float) -> float:
@@ -149,7 +159,6 @@ class ModelParams:
     wake_radius_m: float = 0.12
     offset_trigger_m: float = 0.045
     offset_ramp_s: float = 0.3
-    sweep_steps: int = 24
     pedicel_mass_kg: float = 0.002
     stem_shortening: float = 0.6
     """How far the stem can shorten by bowing, as a fraction of its length."""
@@ -181,6 +190,9 @@ class Fruit:
     anchor_point: np.ndarray = field(default_factory=lambda: np.zeros(3))
     """Where the hanging point H is now (moves while the plant yields)."""
     awake: bool = False
+    quiet_steps: int = 0
+    hold: int | None = None
+    """While dormant: the fixed constraint that holds the fruit still (so that it may sleep)."""
     offset_start: float | None = None
     offset_done: bool = False
     offset_delta: np.ndarray = field(default_factory=lambda: np.zeros(3))
@@ -241,20 +253,19 @@ class StrawberryPlant:
         return frames
 
     def _on_step(self, world: SimWorld) -> None:
-        self._stretch_stems()               # every stem, awake or not, and after its fruit is picked
+        self._stretch_stems()
         poses = self._effector_poses()
         centres = [grasp_centre(pos, m, w.tcp_local) for w, (pos, m) in zip(self.watched, poses)]
         near = self._near_effector(centres)
-        sweep = world.steps % self.params.sweep_steps == 0
         effectors = None                    # built only when a fruit is awake
         for fruit, is_near in zip(self.fruits, near):
             truth = fruit.truth
             if truth.lost or truth.deposited:
                 continue
             if not fruit.awake:
-                fruit.awake = is_near or (sweep and self._calyx_load(fruit) > WAKE_LOAD * fruit.mass * 9.81)
-                if not fruit.awake:
+                if not (is_near or self._disturbed(fruit)):
                     continue
+                self._wake(fruit)
             if effectors is None:
                 effectors = EffectorsNow(centres, lambda: self._effector_frames(poses), tcp_item=0)
             self._update(fruit, effectors)
@@ -264,6 +275,52 @@ class StrawberryPlant:
         if self._rest is None or len(self._rest) != len(self.fruits):
             self._rest = [tuple(float(v) for v in f.truth.extra["rest_position"]) for f in self.fruits]
         return points_near(self._rest, centres, self.params.wake_radius_m)
+
+    def _disturbed(self, fruit: Fruit) -> bool:
+        """Does the force that holds the fruit differ from its hanging weight by more than
+        ``WAKE_DEVIATION`` of its weight? (Dormant, the hold carries it; awake, the calyx joint.)"""
+        weight = fruit.mass * 9.81
+        if fruit.hold is None:
+            fx, fy, fz = p.getConstraintState(fruit.calyx, self.world.client)[:3]
+            rest = weight
+        else:                               # the hold carries the stem too
+            fx, fy, fz = p.getConstraintState(fruit.hold, self.world.client)[:3]
+            rest = weight + self.params.pedicel_mass_kg * 9.81
+        return fx * fx + fy * fy + (fz - rest) ** 2 > (WAKE_DEVIATION * weight) ** 2
+
+    def _settled(self, fruit: Fruit) -> bool:
+        """Undisturbed and at rest for ``QUIET_STEPS`` steps running."""
+        lin, ang = p.getBaseVelocity(fruit.truth.body, self.world.client)
+        fruit.quiet_steps = fruit.quiet_steps + 1 if at_rest(lin, ang) and not self._disturbed(fruit) else 0
+        return fruit.quiet_steps >= QUIET_STEPS
+
+    def _wake(self, fruit: Fruit) -> None:
+        """Awake: the hold goes, the stem's spring acts again, and bullet simulates fruit and stem."""
+        fruit.awake, fruit.quiet_steps = True, 0
+        p.removeConstraint(fruit.hold, physicsClientId=self.world.client)
+        fruit.hold = None
+        for body in (fruit.stem, fruit.truth.body):
+            self.world.keep_awake(body)
+        self._set_stem(fruit)
+
+    def _go_dormant(self, fruit: Fruit) -> None:
+        """Dormant: the fruit (slower than 5 mm/s) is stopped and held where it is, its stem's motor is
+        off (the stem hangs between two fixed ends), and both may sleep."""
+        fruit.awake = False
+        cid, body = self.world.client, fruit.truth.body
+        pos, orn = p.getBasePositionAndOrientation(body, cid)
+        p.resetBaseVelocity(body, (0, 0, 0), (0, 0, 0), physicsClientId=cid)
+        fruit.hold = p.createConstraint(body, -1, -1, -1, p.JOINT_FIXED, (0, 0, 0), (0, 0, 0), pos,
+                                        childFrameOrientation=orn, physicsClientId=cid)
+        p.changeConstraint(fruit.hold, maxForce=1e4, physicsClientId=cid)
+        self._release_stem(fruit)
+        for part in (fruit.stem, body):
+            self.world.allow_sleeping(part)
+
+    def _release_stem(self, fruit: Fruit) -> None:
+        """The stem's motor off: it hangs between its ends (the fruit held) or free (the fruit picked)."""
+        p.setJointMotorControl2(fruit.stem, fruit.spring, p.VELOCITY_CONTROL, targetVelocity=0.0, force=0.0,
+                                physicsClientId=self.world.client)
 
     def _calyx_load(self, fruit: Fruit) -> float:
         state = p.getConstraintState(fruit.calyx, self.world.client)
@@ -277,31 +334,35 @@ class StrawberryPlant:
         self._check_grip(fruit)
         if fruit.calyx is None:
             self._check_landing(fruit, np.array(pos))
-        elif not effectors.any_within(pos, self.params.wake_radius_m):
-            fruit.awake = self._calyx_load(fruit) > WAKE_LOAD * fruit.mass * 9.81
+        elif effectors.any_within(pos, self.params.wake_radius_m):
+            fruit.quiet_steps = 0
+        elif self._settled(fruit):
+            self._go_dormant(fruit)
 
     def _stretch_stems(self) -> None:
-        """The stem's axial behaviour on its prismatic joint (x < 0 stretched, x > 0 shortened), for every stem.
+        """The stem's axial behaviour on its prismatic joint (x < 0 stretched, x > 0 shortened), for the
+        stems of awake, attached fruits (a dormant fruit is held, and its stem with it: ``_go_dormant``).
 
         Stretched, a spring: a motor back towards the rest length whose force is capped at k |x| (the
         solver treats it implicitly, so it stays stable on a 2 g rod at 240 Hz, where an explicit force
         -k x is not; under a steady load it settles where the load equals k |x|). Shortened, nothing:
         a lifted fruit's stem buckles and bows instead of pushing the fruit away (a rigid rod could
-        only shorten by swinging it sideways, along the fingers).
-
-        Every stem's command is sent every step: a stretched stem's length never came back to the
-        same double two steps running (0 of 52 k in the bench swing), so skipping unchanged commands
-        would save nothing there. The arguments after the force are pybullet's defaults (only the
-        velocity gain, 1.0, acts in velocity control).
+        only shorten by swinging it sideways, along the fingers). Set every step: the motor's force
+        must follow the stretch (a command left standing would drive the stem to a joint limit).
         """
-        cid, k = self.world.client, self.params.stem_stiffness_n_m
-        joint_state, motor, mode = p.getJointState, p.setJointMotorControl2, p.VELOCITY_CONTROL
         for fruit in self.fruits:
-            stem, joint = fruit.stem, fruit.spring
-            stretch = -joint_state(stem, joint, cid)[0]
-            if 0.0 > stretch:               # max(-x, 0.0), which keeps -0.0 as it is
-                stretch = 0.0
-            motor(stem, joint, mode, 0.0, stretch * k / STEM_DAMPING_NS_M, k * stretch, 0.1, 1.0, -1.0, cid)
+            if fruit.awake and fruit.calyx is not None:
+                self._set_stem(fruit)
+
+    def _set_stem(self, fruit: Fruit) -> None:
+        """The spring's command for the stretch now. The arguments after the force are pybullet's
+        defaults (only the velocity gain, 1.0, acts in velocity control)."""
+        cid, k = self.world.client, self.params.stem_stiffness_n_m
+        stretch = -p.getJointState(fruit.stem, fruit.spring, cid)[0]
+        if 0.0 > stretch:                   # max(-x, 0.0), which keeps -0.0 as it is
+            stretch = 0.0
+        p.setJointMotorControl2(fruit.stem, fruit.spring, p.VELOCITY_CONTROL, 0.0, stretch * k / STEM_DAMPING_NS_M,
+                                k * stretch, 0.1, 1.0, -1.0, cid)
 
     def _yield(self, fruit: Fruit, centre: Sequence[float], effectors: EffectorsNow) -> None:
         """Move the hanging point H once an effector arrives (approach and lateral offsets)."""
@@ -348,6 +409,7 @@ class StrawberryPlant:
             return
         p.removeConstraint(fruit.calyx, physicsClientId=self.world.client)
         fruit.calyx = None
+        self._release_stem(fruit)
         fruit.truth.attached = False
         fruit.truth.extra.update(detach_force_n=load, detach_bend_deg=math.degrees(bend))
         self.world.emit("detach", fruit=fruit.truth.fruit_id, force_n=round(load, 4),
@@ -434,7 +496,8 @@ def _add_fruit(world: SimWorld, plant: StrawberryPlant, fruit_id: int, x: float,
     stem_d = draw(world, ranges["stem_diameter_mm"])
     ox, oy, oz = lay.origin
     centre = np.array([x, oy - lay.overhang_m, oz - drop])
-    hang = centre + np.array([0.0, 0.0, radius + lay.pedicel_length_m])
+    stretch = (mass + prm.pedicel_mass_kg) * 9.81 / prm.stem_stiffness_n_m    # the stem's under its load
+    hang = centre + np.array([0.0, 0.0, radius + lay.pedicel_length_m + stretch])
     # the fruit is turned so that its off-axis calyx point is straight above its centre (equilibrium)
     calyx_local = radius * np.array([math.sin(tilt) * math.cos(tilt_azimuth), math.sin(tilt) * math.sin(tilt_azimuth),
                                      math.cos(tilt)])
@@ -446,6 +509,7 @@ def _add_fruit(world: SimWorld, plant: StrawberryPlant, fruit_id: int, x: float,
     vis = p.createVisualShape(p.GEOM_SPHERE, radius=radius, rgbaColor=rgba, physicsClientId=cid)
     body = p.createMultiBody(mass, col, vis, centre.tolist(), orn, physicsClientId=cid)
     stem, spring = _add_stem(world, hang, lay.pedicel_length_m, stem_d / 2000.0, prm)
+    p.resetJointState(stem, spring, -stretch, physicsClientId=cid)
     calyx = p.createConstraint(stem, spring, body, -1, p.JOINT_POINT2POINT, [0, 0, 0],
                                [0, 0, -lay.pedicel_length_m / 2], calyx_local.tolist(), physicsClientId=cid)
     p.changeConstraint(calyx, maxForce=1e4, physicsClientId=cid)
@@ -457,10 +521,11 @@ def _add_fruit(world: SimWorld, plant: StrawberryPlant, fruit_id: int, x: float,
         "approach_offset_mm": 1000.0 * approach, "lateral_offset_mm": 1000.0 * lateral,
         "tension_strength_n": tension_strength(stem_d)})
     world.fruits.append(truth)
-    plant.fruits.append(Fruit(truth=truth, radius=radius, mass=mass, stem_diameter_mm=stem_d, stem=stem, spring=spring,
-                              calyx=calyx, hang_point=hang, calyx_local=calyx_local,
-                              anchor_point=hang.copy(),
-                              offset_local=np.array([approach, lateral, lateral_angle])))
+    fruit = Fruit(truth=truth, radius=radius, mass=mass, stem_diameter_mm=stem_d, stem=stem, spring=spring,
+                  calyx=calyx, hang_point=hang, calyx_local=calyx_local, anchor_point=hang.copy(),
+                  offset_local=np.array([approach, lateral, lateral_angle]))
+    plant.fruits.append(fruit)
+    plant._go_dormant(fruit)                # until an effector comes near
 
 
 def _add_stem(world: SimWorld, hang: np.ndarray, length: float, radius: float, prm: ModelParams) -> tuple[int, int]:

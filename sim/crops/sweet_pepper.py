@@ -88,7 +88,7 @@ import pybullet as p
 
 from harvest_bt.sim import props
 from harvest_bt.sim.grippers.swing_cutter import BladeSweep
-from harvest_bt.sim.crops.common import (NearTest, disturbance_ranges, distance, draw, field_of, grasp_centre,
+from harvest_bt.sim.crops.common import (NearTest, at_rest, disturbance_ranges, distance, draw, field_of, grasp_centre,
                                          tie_safe)
 from harvest_bt.sim.world import FruitTruth, SimWorld
 from harvest_bt.typecheck import dataclass_from_mapping
@@ -433,6 +433,8 @@ class SweetPepperPlant:
         if fruit.hold is not None:
             p.removeConstraint(fruit.hold, physicsClientId=self.world.client)
             fruit.hold = None
+        for body in (fruit.truth.body, fruit.node):
+            self.world.keep_awake(body)
         fruit.awake = True
 
     def _sleep(self, fruit: PepperFruit) -> None:
@@ -441,6 +443,9 @@ class SweetPepperPlant:
                                         fruit.rest_position.tolist(), childFrameOrientation=fruit.rest_orientation,
                                         physicsClientId=self.world.client)
         p.changeConstraint(fruit.hold, maxForce=1e4, physicsClientId=self.world.client)
+        for body in (fruit.truth.body, fruit.node):     # held at rest now: stopped, then free to sleep
+            p.resetBaseVelocity(body, (0, 0, 0), (0, 0, 0), physicsClientId=self.world.client)
+            self.world.allow_sleeping(body)
         fruit.awake = False
 
     def _update(self, fruit: PepperFruit, is_near: bool) -> None:
@@ -455,7 +460,7 @@ class SweetPepperPlant:
         displacement = tie_safe(distance(node_pos, fruit.node_rest_xyz), (0.001, threshold, threshold / 2.0),
                                 lambda: np.linalg.norm(np.array(node_pos) - fruit.node_rest))  # node_displacement
         self._check_shake(fruit, displacement)
-        quiet = not is_near and displacement < 0.001 and self._at_rest(lin, ang)
+        quiet = not is_near and displacement < 0.001 and at_rest(lin, ang)
         fruit.quiet_steps = fruit.quiet_steps + 1 if quiet else 0
         if fruit.quiet_steps >= 2 * self.params.sweep_steps:
             self._sleep(fruit)
@@ -486,12 +491,6 @@ class SweetPepperPlant:
         torque = (kb * (ax * angle) - cb * wx + tx, kb * (ay * angle) - cb * wy + ty, kb * (az * angle) - cb * wz + tz)
         p.applyExternalTorque(body, -1, torque, p.WORLD_FRAME, cid)
         return pos, lin, omega
-
-    @staticmethod
-    def _at_rest(lin: tuple, ang: tuple) -> bool:
-        """The fruit's linear and angular speed are below 5 mm/s and 0.05 rad/s."""
-        return (tie_safe(distance(lin), (0.005,), lambda: np.linalg.norm(lin)) < 0.005
-                and tie_safe(distance(ang), (0.05,), lambda: np.linalg.norm(ang)) < 0.05)
 
     def _check_shake(self, fruit: PepperFruit, displacement: float) -> None:
         """``displacement`` only compares with the thresholds (``tie_safe``); the event reports numpy's."""

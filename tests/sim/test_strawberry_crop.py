@@ -81,15 +81,18 @@ def _fruit_position(world, fruit):
 
 @pytest.mark.parametrize("load_n", [2.0, 6.0])
 def test_the_stem_stretches_by_load_over_its_stiffness(load_n):
-    """A steady pull below the detachment threshold: the fruit settles about ``load / k`` lower (no centimetres of solver sag)."""
+    """A steady pull below the detachment threshold: the fruit hangs about ``load / k`` lower (no centimetres of
+    solver sag). It bobs on the stem about that depth (+-1.5 mm at 2 N), so the depth is the mean over the second second."""
     world, plant, fruit = _one_fruit(2.17)
     rest = _fruit_position(world, fruit)
-    for _ in range(480):
+    drops = []
+    for step in range(480):
         p.applyExternalForce(fruit.truth.body, -1, [0, 0, -load_n], _fruit_position(world, fruit).tolist(), p.WORLD_FRAME,
                              physicsClientId=world.client)
         world.step()
-    drop = rest[2] - _fruit_position(world, fruit)[2]
-    assert drop == pytest.approx(load_n / plant.params.stem_stiffness_n_m, rel=0.25)   # the motor settles a little long
+        if step >= 240:
+            drops.append(rest[2] - _fruit_position(world, fruit)[2])
+    assert np.mean(drops) == pytest.approx(load_n / plant.params.stem_stiffness_n_m, rel=0.25)
     assert fruit.truth.attached
 
 

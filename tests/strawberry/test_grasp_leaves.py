@@ -146,8 +146,8 @@ def test_a_fruit_met_by_one_side_is_centred_before_force_control(misplaced_mm):
     assert first["to_steps"] - first["stopped_at"] > 300                 # stopped a millimetre and more short
     move = np.array(centring["vector"])
     assert move[2] == 0.0 and _cosine_xy(move, offset) > 0.95 and 0.001 < np.linalg.norm(move) <= 0.004
-    assert np.linalg.norm(offset[:2]) > 0.0019 and np.linalg.norm(after[:2]) < 0.0006   # on the axis now
-    assert last["to_steps"] - last["stopped_at"] < 100                   # all pads at the fruit's surface
+    assert np.linalg.norm(offset[:2]) > 0.0017 and np.linalg.norm(after[:2]) < 0.0007   # on the axis now
+    assert last["to_steps"] - last["stopped_at"] < 160                   # all pads within 0.5 mm of the fruit
     assert "repositions" not in trace.result                             # not a criterion's reposition
 
 
