@@ -25,9 +25,12 @@ alternatives were tried and rejected: a pure sensor latency (0.08-0.16 s) with a
 chatters at the Nyquist rate.
 
 * steps_to_closure 9000 (28 mm stroke per pad: 3.1 um per step)
-* max_step_rate 1000 steps/s; control acceleration 110 steps/s^2 (travel profile 4000 steps/s at
+* max_step_rate 1000 steps/s; control acceleration 125 steps/s^2 (travel profile 4000 steps/s at
   16000 steps/s^2 for absolute moves, which the force loop never uses); it was 100 until the peduncle became an elastic
-  multibody, which moved the 30 mm rise from 2.00 to 2.04 s (110: 1.92 s, 6.6 %, median of seeds 1-5)
+  multibody, which moved the 30 mm rise from 2.00 to 2.04 s (110: 1.92 s, 6.6 %, median of seeds 1-5), and 110
+  until the fruits were built at rest and held still while dormant, which moved that median from 1.96 to
+  2.08 s (6.4 %; 125: 1.96 s, 6.3 %). The rise is that sensitive to the fruit's place: the grasp centre
+  0.2 mm above or below the fruit gave 1.88-1.92 s at 110
 * foam contactStiffness 1500 N/m per contact point, contactDamping 60 N s/m, friction 1.0
 * PPS 25 Hz, noise 0.01 N per taxel, spread 4 mm, no latency
 
@@ -37,9 +40,9 @@ crossing):
 =========  =======  ============  ===========  ========
 fruit      rise     overshoot     max F_eq     secure
 =========  =======  ============  ===========  ========
-25 mm      2.32 s   4.6 %         6.28 N       3.7 s
-30 mm      1.92 s   8.6 %         6.52 N       3.6 s
-35 mm      1.68 s   9.0 %         6.54 N       3.4 s
+25 mm      2.40 s   5.9 %         6.35 N       3.7 s
+30 mm      1.76 s   8.8 %         6.53 N       3.4 s
+35 mm      1.76 s   7.5 %         6.45 N       3.2 s
 =========  =======  ============  ===========  ========
 
 Paper: 2 s, 10 %, 6.45 N mean max. No run reached 7 N; none damaged the fruit (10 N). The same

@@ -34,8 +34,9 @@ class DetectParams:
     """Order of the targets: nearest the tool first, lowest first or highest first."""
     reachable_only: bool = True
     """Keep only fruit the arm can reach (inverse kinematics of the facing pose)."""
-    skip_radius_m: float = 0.02
-    """A detection this close to a skipped fruit is that fruit, and is left out."""
+    skip_radius_m: float = 0.03
+    """A detection this close to a skipped fruit is that fruit, and is left out: about a fruit's diameter,
+    as a fruit given up on may still swing after the gripper let go (one was seen again 2.4 cm away)."""
 
     def __post_init__(self) -> None:
         if self.backend not in BACKENDS:

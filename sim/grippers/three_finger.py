@@ -55,7 +55,7 @@ class ThreeFingerParams:
     """Motor steps from fully open to fully closed."""
     max_step_rate: float = 1000.0
     """The driver's speed limit for relative (force-control) moves, steps/s."""
-    max_step_accel: float = 110.0
+    max_step_accel: float = 125.0
     """The driver's acceleration for relative (force-control) moves, steps/s^2: quasi-static fingers."""
     travel_step_rate: float = 4000.0
     """The driver's speed limit for absolute moves (``move_to``, ``open_fully``), steps/s: the pads
