@@ -96,6 +96,30 @@ def test_the_stem_stretches_by_load_over_its_stiffness(load_n):
     assert fruit.truth.attached
 
 
+def test_a_dormant_fruit_is_held_still_sleeps_and_wakes_when_pulled():
+    """No effector near: the fruit is held where it rests and bullet puts it to sleep, so a scripted pull
+    does nothing until the script wakes it; then the pull wakes the fruit and its stem's spring takes it."""
+    world, plant, fruit = _one_fruit(2.17)
+    rest = _fruit_position(world, fruit)
+    world.step(720)                                      # bullet's 2 s at rest, and more
+    for _ in range(24):
+        p.applyExternalForce(fruit.truth.body, -1, [0, 0, -1.0], rest.tolist(), p.WORLD_FRAME, physicsClientId=world.client)
+        world.step()
+    assert not fruit.awake and fruit.hold is not None    # asleep: the force was ignored
+    assert np.linalg.norm(_fruit_position(world, fruit) - rest) < 1e-6
+    world.keep_awake(fruit.truth.body)
+    woke, drops = None, []
+    for step in range(480):
+        p.applyExternalForce(fruit.truth.body, -1, [0, 0, -1.0], _fruit_position(world, fruit).tolist(), p.WORLD_FRAME,
+                             physicsClientId=world.client)
+        world.step()
+        if woke is None and fruit.awake:
+            woke = step
+        drops.append(rest[2] - _fruit_position(world, fruit)[2])
+    assert woke is not None and woke <= 1 and fruit.hold is None  # bullet solves the woken body from the next step
+    assert fruit.awake and np.mean(drops[240:]) == pytest.approx(1.0 / plant.params.stem_stiffness_n_m, rel=0.3)
+
+
 def test_a_lifted_fruit_rises_straight_up_as_its_stem_bows():
     """Pushed up, the stem shortens freely (a slender stem buckles) instead of swinging the fruit sideways."""
     world, plant, fruit = _one_fruit(2.17)
