@@ -95,8 +95,9 @@ DAMAGE_FORCE_N = 10.0
 STEM_DAMPING_NS_M = 3.0
 """Sets how fast the stem's spring pulls back (speed = k x / c); its force stays capped at k x."""
 WAKE_DEVIATION = 0.5
-"""A dormant fruit wakes once the force on its calyx joint differs from its weight (straight down) by
-this fraction of the weight: a pull or a lift of half its weight, or a swing of about 30 deg."""
+"""A dormant fruit wakes once the force that holds it (its hold; awake, its calyx joint) differs from its
+weight (straight down) by this fraction of the weight: a pull or a lift of half its weight, a knock, a
+swing of about 30 deg."""
 QUIET_STEPS = 48
 """An awake fruit goes dormant after this many steps (0.2 s) undisturbed and at rest with no effector near."""
 
@@ -496,7 +497,7 @@ def _add_fruit(world: SimWorld, plant: StrawberryPlant, fruit_id: int, x: float,
     stem_d = draw(world, ranges["stem_diameter_mm"])
     ox, oy, oz = lay.origin
     centre = np.array([x, oy - lay.overhang_m, oz - drop])
-    stretch = (mass + prm.pedicel_mass_kg) * 9.81 / prm.stem_stiffness_n_m    # the stem's under its load
+    stretch = (mass + prm.pedicel_mass_kg) * 9.81 / prm.stem_stiffness_n_m    # the stem's, under its load
     hang = centre + np.array([0.0, 0.0, radius + lay.pedicel_length_m + stretch])
     # the fruit is turned so that its off-axis calyx point is straight above its centre (equilibrium)
     calyx_local = radius * np.array([math.sin(tilt) * math.cos(tilt_azimuth), math.sin(tilt) * math.sin(tilt_azimuth),

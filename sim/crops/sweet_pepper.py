@@ -88,8 +88,8 @@ import pybullet as p
 
 from harvest_bt.sim import props
 from harvest_bt.sim.grippers.swing_cutter import BladeSweep
-from harvest_bt.sim.crops.common import (NearTest, at_rest, disturbance_ranges, distance, draw, field_of, grasp_centre,
-                                         tie_safe)
+from harvest_bt.sim.crops.common import (NearTest, at_rest, disturbance_ranges, distance, draw, field_of,
+                                         grasp_centre, tie_safe)
 from harvest_bt.sim.world import FruitTruth, SimWorld
 from harvest_bt.typecheck import dataclass_from_mapping
 
