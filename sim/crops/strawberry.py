@@ -456,6 +456,9 @@ class StrawberryPlant:
         elif centre[2] < fruit.radius + 0.01 and not self.in_crate(centre):
             fruit.truth.lost = True
             self.world.emit("lost", fruit=fruit.truth.fruit_id)
+        if fruit.truth.deposited or fruit.truth.lost:     # no model moves it any more
+            for body in (fruit.truth.body, fruit.stem):
+                self.world.allow_sleeping(body)
 
 
 # ---- building -------------------------------------------------------------------------------------

@@ -548,6 +548,8 @@ class SweetPepperPlant:
         elif not inside and pos[2] < fruit.half_height + 0.02:
             fruit.truth.lost = True
             self.world.emit("lost", fruit=fruit.truth.fruit_id)
+        if fruit.truth.deposited or fruit.truth.lost:     # no model moves it any more
+            self.world.allow_sleeping(fruit.truth.body)
 
 
 # ---- building -------------------------------------------------------------------------------------
