@@ -353,17 +353,28 @@ def seed_ompl(seed: int) -> None:
     ou.RNG.setSeed(int(seed) + 1)
 
 
+DETOUR_RATIO = 1.5
+"""A simplified path longer than this many times the straight joint distance from its start to its end is
+simplified again with OMPL's simplifyMax. In 20 strawberry missions a quarter of the deposits still went
+6-15 rad round against 4 after the cheap passes; with this, 8 of 81 went over 6 rad, none over 7.7."""
+
+
 def extract_path(ss: og.SimpleSetup, settings: PlannerSettings) -> tuple[list[list[float]], float]:
     """Simplify (optional) and interpolate the solution; return its waypoints as lists and its length."""
     path = ss.getSolutionPath()
     if settings.simplify:
         # Vertex reduction and partial shortcuts: as short as OMPL's simplifyMax on the arm's
         # queries (measured: 3.93 rad both) at a twentieth of its cost (1 ms against 24 ms), since
-        # simplifyMax's B-spline smoothing passes check the path over and over. Both draw from
-        # OMPL's seeded generator: deterministic.
+        # simplifyMax's B-spline smoothing passes check the path over and over. A path still a
+        # detour (``DETOUR_RATIO``) gets simplifyMax too. All draw from OMPL's seeded generator:
+        # deterministic.
         simplifier = ss.getPathSimplifier()
         simplifier.reduceVertices(path)
         simplifier.partialShortcutPath(path)
+        states = path.getStates()
+        dim = ss.getStateSpace().getDimension()
+        if path.length() > DETOUR_RATIO * math.dist(states[0][0:dim], states[-1][0:dim]):
+            simplifier.simplifyMax(path)
         del simplifier
     if settings.interpolate:
         path.interpolate()  # waypoints at most the longest valid segment (``resolution`` rad) apart
