@@ -364,10 +364,10 @@ def extract_path(ss: og.SimpleSetup, settings: PlannerSettings) -> tuple[list[li
     path = ss.getSolutionPath()
     if settings.simplify:
         # Vertex reduction and partial shortcuts: as short as OMPL's simplifyMax on the arm's
-        # queries (measured: 3.93 rad both) at a twentieth of its cost (1 ms against 24 ms), since
-        # simplifyMax's B-spline smoothing passes check the path over and over. A path still a
-        # detour (``DETOUR_RATIO``) gets simplifyMax too. All draw from OMPL's seeded generator:
-        # deterministic.
+        # typical query (measured: a median of 3.93 rad both) at a twentieth of its cost (1 ms
+        # against 24 ms), since simplifyMax's B-spline smoothing passes check the path over and
+        # over. The detours they leave (``DETOUR_RATIO``) get simplifyMax too. All draw from
+        # OMPL's seeded generator: deterministic.
         simplifier = ss.getPathSimplifier()
         simplifier.reduceVertices(path)
         simplifier.partialShortcutPath(path)
