@@ -136,16 +136,27 @@ def wrap_to_limits(
     candidate is one turn back towards the range.
     """
     turn = 2.0 * math.pi
-    near = q + turn * np.round((seed - q) / turn)
-    near = np.where(near > upper + 1e-9, near - turn, near)
-    near = np.where(near < lower - 1e-9, near + turn, near)
-    if np.any(near > upper + 1e-9) or np.any(near < lower - 1e-9):
-        return None
-    return np.clip(near, lower, upper)
+    out = []
+    # per joint in plain floats, the array expressions' arithmetic (round is numpy's half-to-even too):
+    # IK wraps every solution for every seed, and numpy's per-call cost was most of an IK
+    for v, s, lo, hi in zip(q.tolist(), np.asarray(seed, dtype=float).tolist(), np.asarray(lower, dtype=float).tolist(),
+                            np.asarray(upper, dtype=float).tolist()):
+        if math.isnan(v) or math.isnan(s):
+            return None
+        near = v + turn * round((s - v) / turn)
+        if near > hi + 1e-9:
+            near -= turn
+        if near < lo - 1e-9:
+            near += turn
+        if near > hi + 1e-9 or near < lo - 1e-9:
+            return None
+        out.append(min(max(near, lo), hi))
+    return np.array(out)
 
 
-def flange_ik(target: np.ndarray, q6_hint: float = 0.0) -> list[np.ndarray]:
-    """All closed-form solutions (angles in (-pi, pi]) for a flange pose in the base frame.
+def flange_ik(target: np.ndarray, q6_hint: float = 0.0) -> tuple[list[np.ndarray], bool]:
+    """All closed-form solutions (angles in (-pi, pi]) for a flange pose in the base frame, and whether
+    ``q6_hint`` was used.
 
     ``q6_hint`` is used for the last joint at the wrist singularity (sin q5 = 0), where only
     q4 + q6 is determined.
@@ -155,11 +166,11 @@ def flange_ik(target: np.ndarray, q6_hint: float = 0.0) -> list[np.ndarray]:
     p05 = target @ np.array([0.0, 0.0, -d6, 1.0])
     radius = math.hypot(p05[0], p05[1])
     if radius < d4 - 1e-12:
-        return []
+        return [], False
     phi = math.acos(min(1.0, d4 / radius))
     psi = math.atan2(p05[1], p05[0])
     inverse = invert(target)
-    solutions = []
+    solutions, hinted = [], False
     for q1 in (psi + phi + math.pi / 2, psi - phi + math.pi / 2):
         s1, c1 = math.sin(q1), math.cos(q1)
         c5 = (target[0, 3] * s1 - target[1, 3] * c1 - d4) / d6
@@ -168,7 +179,7 @@ def flange_ik(target: np.ndarray, q6_hint: float = 0.0) -> list[np.ndarray]:
         for q5 in (math.acos(min(1.0, max(-1.0, c5))), -math.acos(min(1.0, max(-1.0, c5)))):
             s5 = math.sin(q5)
             if abs(s5) < _SINGULAR:
-                q6 = q6_hint
+                q6, hinted = q6_hint, True
             else:
                 x60, y60 = inverse[:3, 0], inverse[:3, 1]
                 q6 = math.atan2((-x60[1] * s1 + y60[1] * c1) / s5, (x60[0] * s1 - y60[0] * c1) / s5)
@@ -185,7 +196,7 @@ def flange_ik(target: np.ndarray, q6_hint: float = 0.0) -> list[np.ndarray]:
                 t34 = invert(t13) @ t14
                 q4 = math.atan2(t34[1, 0], t34[0, 0])
                 solutions.append(np.array([q1, q2, q3, q4, q5, q6]))
-    return [np.array([math.remainder(v, 2.0 * math.pi) for v in s]) for s in solutions]
+    return [np.array([math.remainder(v, 2.0 * math.pi) for v in s]) for s in solutions], hinted
 
 
 class UR5Kinematics:
@@ -208,6 +219,7 @@ class UR5Kinematics:
         self.upper = UPPER.copy() if upper is None else np.asarray(upper, dtype=float)
         self._base_inv = invert(self.base)
         self._tool_inv = translation((0.0, 0.0, -self.tool_offset))
+        self._last: tuple[bytes, list[np.ndarray]] | None = None
 
     @property
     def tool(self) -> np.ndarray:
@@ -228,9 +240,17 @@ class UR5Kinematics:
         return frames + [frames[-1] @ self.tool]
 
     def ik_raw(self, pose: np.ndarray, q6_hint: float = 0.0) -> list[np.ndarray]:
-        """Every closed-form solution for a TCP pose, angles in (-pi, pi], limits not applied."""
-        flange = self._base_inv @ np.asarray(pose, dtype=float) @ self._tool_inv
-        return flange_ik(flange, q6_hint)
+        """Every closed-form solution for a TCP pose, angles in (-pi, pi], limits not applied.
+
+        The last pose's solutions are kept when no hint was needed: a planning leaf asks for the same
+        pose once per seed (every pre-grasp configuration's approach line)."""
+        pose = np.asarray(pose, dtype=float)
+        key = pose.tobytes()
+        if self._last is not None and self._last[0] == key:
+            return [q.copy() for q in self._last[1]]
+        solutions, hinted = flange_ik(self._base_inv @ pose @ self._tool_inv, q6_hint)
+        self._last = None if hinted else (key, [q.copy() for q in solutions])
+        return solutions
 
     def ik(self, pose: np.ndarray, seed: np.ndarray | list[float] | None = None) -> list[np.ndarray]:
         """Solutions for a TCP pose inside the joint limits, nearest the seed first (at most 8)."""

@@ -107,6 +107,25 @@ def test_wrist_singularity_keeps_the_hint_for_the_last_joint():
     assert any(abs(s[5] - 0.7) < 1e-9 for s in solutions)
 
 
+def test_the_same_pose_asked_again_keeps_each_seed_and_each_singular_hint():
+    """ik_raw keeps the last pose's solutions (a planning leaf asks once per seed); at the wrist
+    singularity they depend on the hint, so a second hint is honoured, and a caller's edits never leak."""
+    kin = ur5.UR5Kinematics()
+    pose = kin.fk(np.array([0.3, -1.1, 1.2, -0.4, 0.9, 0.5]))
+    first = kin.ik_raw(pose)
+    first[0][:] = 9.0
+    again = kin.ik_raw(pose, q6_hint=2.0)
+    assert all(np.abs(q).max() <= math.pi for q in again)
+    np.testing.assert_allclose(kin.fk(again[0]), pose, atol=1e-6)
+    for seed in (np.zeros(6), np.full(6, 5.0), np.full(6, -5.0)):
+        fresh = ur5.UR5Kinematics().ik(pose, seed=seed)           # nothing kept: the reference
+        served = kin.ik(pose, seed=seed)
+        assert len(served) == len(fresh) and all(np.array_equal(a, b) for a, b in zip(served, fresh))
+    singular = kin.fk(np.array([0.2, -1.2, 1.4, -0.3, 0.0, 0.0]))
+    for hint in (0.7, -1.1):
+        assert any(abs(q[5] - hint) < 1e-9 for q in kin.ik_raw(singular, q6_hint=hint))
+
+
 def test_urdf_declares_the_ur5_limits_and_masses(placed):
     client, body, _ = placed
     for j in body.joints:
