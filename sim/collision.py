@@ -21,7 +21,8 @@ centre-of-mass frame) as convex hulls, which is how bullet collides a mesh of a 
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Sequence
+import contextlib
+from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -135,13 +136,28 @@ class CollisionWorld:
                 return False
         return True
 
+    def path_is_valid(self, path: Iterable[Sequence[float] | np.ndarray], ignore_bodies: Sequence[int] = (),
+                      approach: bool = False) -> bool:
+        """``is_valid`` for every configuration of ``path``, in order, up to the first invalid one; with
+        ``approach``, the approach copy is put in the arm's place once for the whole path (moving a
+        whole arm costs more than a check)."""
+        if approach and self._approach is not None:
+            with self._approach_in_place():
+                return all(self._valid(self._approach.body, q, ignore_bodies) for q in path)
+        return all(self._valid(self.arm.body, q, ignore_bodies) for q in path)
+
     def _valid_as_approach(self, q: Sequence[float] | np.ndarray, ignore_bodies: Sequence[int]) -> bool:
         """The check with the approach copy in the arm's place (the arm parked meanwhile)."""
+        with self._approach_in_place():
+            return self._valid(self._approach.body, q, ignore_bodies)
+
+    @contextlib.contextmanager
+    def _approach_in_place(self) -> Iterator[None]:
         main, copy, client = self.arm.body, self._approach.body, self.client
         p.resetBasePositionAndOrientation(main, _ARM_PARKING, [0, 0, 0, 1], physicsClientId=client)
         p.resetBasePositionAndOrientation(copy, *self._base_pose, physicsClientId=client)
         try:
-            return self._valid(copy, q, ignore_bodies)
+            yield
         finally:
             p.resetBasePositionAndOrientation(copy, _ARM_PARKING, [0, 0, 0, 1], physicsClientId=client)
             p.resetBasePositionAndOrientation(main, *self._base_pose, physicsClientId=client)

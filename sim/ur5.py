@@ -256,10 +256,15 @@ class UR5Kinematics:
         """Solutions for a TCP pose inside the joint limits, nearest the seed first (at most 8)."""
         seed_q = np.zeros(6) if seed is None else np.asarray(seed, dtype=float)
         wrapped: list[np.ndarray] = []
+        seen: list[list[float]] = []                      # the same values as plain floats, to compare
         for raw in self.ik_raw(pose, q6_hint=float(seed_q[5])):
             q = wrap_to_limits(raw, seed_q, self.lower, self.upper)
-            if q is not None and all(np.abs(q - w).max() > 1e-7 for w in wrapped):
+            if q is None:
+                continue
+            values = q.tolist()
+            if all(max(abs(a - b) for a, b in zip(values, other)) > 1e-7 for other in seen):
                 wrapped.append(q)
+                seen.append(values)
         wrapped.sort(key=lambda q: float(np.dot(q - seed_q, q - seed_q)))
         return wrapped
 

@@ -124,11 +124,11 @@ class PlanApproach(PlanningLeaf):
             self._line_detail = "the straight approach leaves the workspace"
             return False
         steps = self.params.segment_steps
-        for k in range(1, steps + 1):
-            if not checker.is_valid(q_pre + (near - q_pre) * k / steps, target_bodies, approach=True):
-                self._line_failure = FailureReason.GOAL_IN_COLLISION.value
-                self._line_detail = "the straight approach to the fruit collides"
-                return False
+        line = (q_pre + (near - q_pre) * k / steps for k in range(1, steps + 1))
+        if not checker.path_is_valid(line, target_bodies, approach=True):
+            self._line_failure = FailureReason.GOAL_IN_COLLISION.value
+            self._line_detail = "the straight approach to the fruit collides"
+            return False
         return True
 
     def update(self) -> Status:

@@ -193,5 +193,12 @@ def test_the_approach_envelope_is_checked_only_when_asked_and_leaves_the_arm_as_
         assert checker.is_valid(q, approach=True)         # the 20 mm one passes it
         assert not checker.is_valid(q)                    # and the arm's own copy is back in place
         assert checker.is_valid(arm.home) and checker.is_valid(arm.home, approach=True)
+        # a path checked at once, the approach copy put in place once: the same answers
+        folded = arm.home.copy()
+        folded[2] = math.pi                               # the elbow folded onto itself
+        assert checker.path_is_valid([arm.home, q], approach=True)
+        assert not checker.path_is_valid([arm.home, q])
+        assert not checker.path_is_valid([arm.home, folded, q], approach=True)
+        assert not checker.is_valid(q) and checker.is_valid(q, approach=True)     # both copies back
     finally:
         scene.world.close()
