@@ -55,7 +55,7 @@ where it rests by a fixed constraint (its stem's motor off, the stem hanging bet
 and costs one load reading per step, and bullet may put it and its stem to sleep
 (``SimWorld.allow_sleeping``: a body must be still for that). A disturbance of the hold wakes the fruit
 in that step: the hold goes and the stem's spring takes the load. Built, a stem is stretched by the
-weight it carries, so its spring starts in balance.
+weight it carries, so its spring starts in balance. A fruit deposited or lost may sleep again.
 
 Events (``world.emit``): ``detach`` (fruit, force_n, bend_deg), ``damage`` (fruit, force_n, cause),
 ``deposit`` (fruit), ``lost`` (fruit).
