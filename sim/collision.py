@@ -124,7 +124,7 @@ class CollisionWorld:
         ``approach``: with the tool's shape at the fruit (``approach_envelope``), if this copy has one.
         """
         if approach and self._approach is not None:
-            return self._valid_as_approach(q, ignore_bodies)
+            return self.path_is_valid((q,), ignore_bodies, approach=True)
         return self._valid(self.arm.body, q, ignore_bodies)
 
     def _valid(self, arm: int, q: Sequence[float] | np.ndarray, ignore_bodies: Sequence[int]) -> bool:
@@ -146,13 +146,9 @@ class CollisionWorld:
                 return all(self._valid(self._approach.body, q, ignore_bodies) for q in path)
         return all(self._valid(self.arm.body, q, ignore_bodies) for q in path)
 
-    def _valid_as_approach(self, q: Sequence[float] | np.ndarray, ignore_bodies: Sequence[int]) -> bool:
-        """The check with the approach copy in the arm's place (the arm parked meanwhile)."""
-        with self._approach_in_place():
-            return self._valid(self._approach.body, q, ignore_bodies)
-
     @contextlib.contextmanager
     def _approach_in_place(self) -> Iterator[None]:
+        """The approach copy in the arm's place, the arm parked meanwhile."""
         main, copy, client = self.arm.body, self._approach.body, self.client
         p.resetBasePositionAndOrientation(main, _ARM_PARKING, [0, 0, 0, 1], physicsClientId=client)
         p.resetBasePositionAndOrientation(copy, *self._base_pose, physicsClientId=client)

@@ -95,13 +95,11 @@ def test_a_path_still_a_detour_after_the_cheap_passes_is_simplified_again(monkey
     """Through the wall's gap the shortest path is about 1.6 (the straight line 1.2); vertex reduction and
     partial shortcuts left 1.7-2.3, and the second pass (simplifyMax, for paths over 1.5 times the straight
     distance) brings every seed's path to within 10 % of the shortest."""
-    import harvest_bt.behaviours.plan.joint_planner as joint_planner
-
     def lengths():
         return [plan(START_2D, GOAL_2D, BOUNDS_2D, wall_2d, PlannerSettings(seed=s)).path_length for s in range(8)]
 
     with_second_pass = lengths()
-    monkeypatch.setattr(joint_planner, "DETOUR_RATIO", math.inf)
+    monkeypatch.setattr("harvest_bt.behaviours.plan.joint_planner.DETOUR_RATIO", math.inf)
     cheap_only = lengths()
     assert all(a <= b + 1e-9 for a, b in zip(with_second_pass, cheap_only))
     assert max(with_second_pass) < 1.8 < max(cheap_only)
