@@ -44,6 +44,8 @@ HOME = (0.0, -math.pi / 2, math.pi / 2, -math.pi / 2, -math.pi / 2, 0.0)
 LINE_STEP_M = 0.002
 TURN_STEP_RAD = math.radians(1.0)
 MAX_IK_JUMP_RAD = 0.25
+MOTOR_POSITION_GAIN, MOTOR_VELOCITY_GAIN = 0.1, 1.0
+"""pybullet's default gains of a position-control motor (given explicitly to pass its arguments positionally)."""
 TRAIL_S = 10.0
 """How much of the arm's recent motion ``retreat`` can go back along (s of motion)."""
 TRAIL_DT_S = 0.04
@@ -196,6 +198,7 @@ class SimArm(Arm):
         self._status = MotionStatus(MotionState.IDLE)
         self._next_id = 0
         self._torques = ur5.MAX_TORQUE.tolist()
+        self._gains = ([MOTOR_POSITION_GAIN] * len(self._joints), [MOTOR_VELOCITY_GAIN] * len(self._joints))
         self._target: tuple[list[float], list[float]] | None = None   # the motors' targets now
         self._trail: deque[list[float]] = deque(maxlen=int(TRAIL_S / TRAIL_DT_S))   # commanded q, oldest first
         self._trail_next = 0.0
@@ -438,9 +441,9 @@ class SimArm(Arm):
         if target == self._target:
             return
         self._target = target
-        p.setJointMotorControlArray(
-            self.body, self._joints, p.POSITION_CONTROL, targetPositions=target[0],
-            targetVelocities=target[1], forces=self._torques, physicsClientId=self.world.client)
+        # positional (pybullet looks keywords up by name on every call), so the gains are given: its defaults
+        p.setJointMotorControlArray(self.body, self._joints, p.POSITION_CONTROL, target[0], target[1], self._torques,
+                                    *self._gains, self.world.client)
 
     def _on_step(self, world: SimWorld) -> None:
         motion = self._motion
@@ -480,7 +483,7 @@ class SimArm(Arm):
     def _arm_contact(self) -> str:
         """A reason if an arm link is touching anything but its allowed bodies, else ''."""
         client = self.world.client
-        contacts = p.getContactPoints(bodyA=self.body, physicsClientId=client)
+        contacts = p.getContactPoints(self.body, -1, -2, -2, client)    # bodyA only; positional: faster
         escape = self._motion.escape if self._motion is not None else set()
         if escape:                                         # re-armed once the arm has left them
             escape &= {contact[2] for contact in contacts}

@@ -74,7 +74,7 @@ class SimParallelJaw(ParallelGripper):
 
     def force(self) -> float:
         """The servo's force per jaw: the mean of the two jaw drives (what its current reports)."""
-        return float(self.model.servo.forces.mean())
+        return float(self.model.jaw_forces().mean())
 
     def _speed(self) -> float:
         return float(abs(self.model.joint_state()[1]).max())

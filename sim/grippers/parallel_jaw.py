@@ -38,6 +38,13 @@ instead of snapping shut (at 0.6 m/s they went through each other's 2 mm pads in
 antisymmetric mode, kd + 2 cc, stays well inside the explicit limit 2 m / dt: kd 30 with cc 15 was
 measured to go unstable on a floating palm).
 
+Parked: an open, idle gripper (target fully open, setpoint there, both jaws within ``PARK_ERROR_M`` of
+it, slower than ``PARK_SPEED_MPS``, touching nothing) hands its jaws to pybullet position motors at the
+servo's force and its step hook does nothing, until the next command. Open and idle, the law only holds
+the jaws against the arm's accelerations, which the motors do as well (a test swings a parked gripper);
+the servo law, not the motors, squeezes a peduncle (see above). A gripper spends most of a mission open,
+and the law was a third of the pepper world's per-step Python work.
+
 Mounting: a fixed constraint either to ``(body, link)`` with an offset (the arm's tool flange) or to
 the world (``set_world_pose`` moves it, for tests and scripted motions).
 """
@@ -54,7 +61,10 @@ import pybullet as p
 from harvest_bt.sim.grippers.weld import Pose, weld
 from harvest_bt.sim.world import SimWorld
 
-
+PARK_ERROR_M = 0.0005
+"""An open, idle gripper is parked once both jaws are this close to fully open..."""
+PARK_SPEED_MPS = 0.005
+"""... and slower than this."""
 
 @dataclass(frozen=True)
 class ParallelJawParams:
@@ -228,6 +238,7 @@ class ParallelJawModel:
         self.jaw_links = (self.JAW_A, self.JAW_B)
         self._jaw_list = list(self.jaw_links)
         self._mount = weld(self.world.client, self.body, mount, offset)
+        self.parked = False
         world.add_step_hook(self._on_step)
 
     # ---- construction -------------------------------------------------------------------------
@@ -298,19 +309,60 @@ class ParallelJawModel:
         return float(self.params.max_width_m - q.sum())
 
     def command(self, width_m: float, force_n: float) -> None:
+        self._unpark()
         q, _ = self.joint_state()
         self.servo.command(width_m, force_n, float(q.mean()))
 
     def hold(self) -> None:
+        self._unpark()
         q, _ = self.joint_state()
         self.servo.hold(float(q.mean()))
 
+    def jaw_forces(self) -> np.ndarray:
+        """The jaw forces of the last step (+ closes), jaws A and B: the servo's, or parked, the hold's."""
+        if not self.parked:
+            return self.servo.forces
+        states = p.getJointStates(self.body, self._jaw_list, physicsClientId=self.world.client)
+        return np.array([s[3] for s in states])
+
     def _on_step(self, world: SimWorld) -> None:
+        if self.parked:
+            return
         (qa, va, *_), (qb, vb, *_) = p.getJointStates(self.body, self._jaw_list, world.client)  # positional: faster
         forces = self.servo.step((qa, qb), (va, vb), world.dt)
+        if self._can_park((qa, qb), (va, vb)):
+            self._park()
+            return
         # all positional (keywords are looked up by name); in torque mode pybullet uses only the forces
         p.setJointMotorControlArray(self.body, self._jaw_list, p.TORQUE_CONTROL, forces, forces, forces, forces, forces,
                                     world.client)
+
+    # ---- parked: open and idle, held by pybullet's motors --------------------------------------
+    def _can_park(self, q: tuple[float, float], qd: tuple[float, float]) -> bool:
+        """Fully open, the setpoint there, the jaws within ``PARK_ERROR_M`` of it, slower than
+        ``PARK_SPEED_MPS`` and touching nothing."""
+        servo = self.servo
+        if servo.target_width < self.params.max_width_m or not servo.settled_setpoint:
+            return False
+        if max(abs(x) for x in q) > PARK_ERROR_M or max(abs(v) for v in qd) > PARK_SPEED_MPS:
+            return False
+        return not any(self.jaw_contacts(jaw) for jaw in self.jaw_links)
+
+    def _park(self) -> None:
+        """Hold the open jaws with pybullet position motors at the servo's force, and stop the servo law:
+        an open, idle gripper needs no force law, and its step costs nothing."""
+        force = self.servo.force_limit
+        p.setJointMotorControlArray(self.body, self._jaw_list, p.POSITION_CONTROL, targetPositions=[0.0, 0.0],
+                                    forces=[force, force], physicsClientId=self.world.client)
+        self.parked = True
+
+    def _unpark(self) -> None:
+        """Back to the servo law: the motors off (a jaw then moves only under the law's explicit force)."""
+        if not self.parked:
+            return
+        p.setJointMotorControlArray(self.body, self._jaw_list, p.VELOCITY_CONTROL, forces=[0.0, 0.0],
+                                    physicsClientId=self.world.client)
+        self.parked = False
 
     # ---- state for sensors, tests and the tool frame ------------------------------------------
     def pose(self) -> tuple[np.ndarray, np.ndarray]:

@@ -87,3 +87,25 @@ def test_open_and_stop():
     r.run(0.5)
     assert r.gripper.width() == pytest.approx(held, abs=3e-4) and not r.gripper.is_moving()
     r.world.close()
+
+
+def test_an_open_idle_gripper_is_parked_and_its_jaws_stay_open_while_it_is_swung():
+    """Open and idle, the jaws are held by pybullet's motors instead of the servo law (a cheaper step);
+    a command hands them back to the law."""
+    world = SimWorld(seed=0)
+    orn = p.getQuaternionFromEuler([-math.pi / 2, 0.3, 0.0])      # closing axis tilted: gravity along it
+    gripper = SimParallelJaw(world, offset=((0.0, 0.0, 0.5), orn))
+    world.step(60)
+    assert gripper.model.parked
+    for i in range(240):                                          # swung 10 cm to and fro at 1 Hz
+        world.step()
+        x = 0.1 * math.sin(2.0 * math.pi * i / 240)
+        gripper.model.set_world_pose((x, 0.0, 0.5), orn)
+        assert gripper.width() == pytest.approx(gripper.max_width_m, abs=5e-4)
+    assert gripper.model.parked and not gripper.is_moving() and not gripper.holding()
+    assert abs(gripper.force()) < 2.0                             # the hold carries only the jaws' inertia
+    gripper.move(0.0, 17.3)
+    assert not gripper.model.parked
+    world.step(int(0.35 * 240))
+    assert gripper.width() == pytest.approx(0.032 - 0.35 * 0.045, abs=1.5e-3)   # at the servo's speed
+    world.close()
