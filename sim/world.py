@@ -14,7 +14,13 @@ constraints are solved with 50 iterations every step, to keep it where it is). A
 applied forces and velocity resets (measured), and bullet puts it to sleep with whatever velocity it
 has (``btMultiBody::goToSleep`` only clears a flag). So a model allows sleeping only for a body it has
 stopped and holds still, and ``keep_awake``s what it moves or loads itself; a script that pushes a
-body should keep it awake first.
+body should keep it awake first. Bullet waits 2 s of stillness before a body sleeps, and the solver
+works on it meanwhile; a body a model has just stopped and holds can be ``put_to_sleep`` at once.
+
+Bullet wakes a sleeping body's island whenever an awake body's bounding box overlaps it (an arm
+passing near), and in that step the island's constraints report no force: they were not solved. The
+crops' holds read that as a load change and wake their fruit, which is what they want: whatever comes
+that near then finds the fruit hanging free, not held rigid.
 """
 
 from __future__ import annotations
@@ -130,6 +136,14 @@ class SimWorld:
         wakes it. For a body its model holds still (see the module docstring)."""
         p.changeDynamics(body, -1, activationState=p.ACTIVATION_STATE_ENABLE_SLEEPING, sleepThreshold=SLEEP_MOTION,
                          physicsClientId=self.client)
+
+    def put_to_sleep(self, body: int) -> None:
+        """``allow_sleeping`` and sleep now, for a body its model stopped and holds: without it bullet
+        waits 2 s of stillness, and a fruit near a passing arm was dormant for less than that. Only
+        once its hold has been solved (a step after it was made): put to sleep at once, a fruit's new
+        hold was never solved, read no load, and the fruit woke again."""
+        p.changeDynamics(body, -1, activationState=p.ACTIVATION_STATE_ENABLE_SLEEPING | p.ACTIVATION_STATE_SLEEP,
+                         sleepThreshold=SLEEP_MOTION, physicsClientId=self.client)
 
     def keep_awake(self, body: int) -> None:
         """Wake ``body`` and keep it awake: for a body its model moves or loads itself (a reset pose, a

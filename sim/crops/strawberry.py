@@ -52,10 +52,12 @@ and after it is detached until it lands; it goes dormant once none of these has 
 ``QUIET_STEPS`` steps with the fruit at rest. Only awake fruits get the detachment and damage checks
 and the stem's spring; a dormant fruit carries just its weight, far below any threshold. It is held
 where it rests by a fixed constraint (its stem's motor off, the stem hanging between two fixed ends)
-and costs one load reading per step, and bullet may put it and its stem to sleep
-(``SimWorld.allow_sleeping``: a body must be still for that). A disturbance of the hold wakes the fruit
-in that step: the hold goes and the stem's spring takes the load. Built, a stem is stretched by the
-weight it carries, so its spring starts in balance. A fruit deposited or lost may sleep again.
+and costs one load reading per step; once its hold carries it (the next step), it and its stem are
+put to sleep (``SimWorld.put_to_sleep``: a body must be still for that). A disturbance of the hold wakes the fruit
+in that step: the hold goes and the stem's spring takes the load. So does a body that comes near:
+bullet then wakes the fruit's island, and the hold reads no load in that step (``SimWorld``), so the
+body finds the fruit hanging free, not held rigid. Built, a stem is stretched by the weight it
+carries, so its spring starts in balance. A fruit deposited or lost may sleep again.
 
 Events (``world.emit``): ``detach`` (fruit, force_n, bend_deg), ``damage`` (fruit, force_n, cause),
 ``deposit`` (fruit), ``lost`` (fruit).
@@ -194,6 +196,8 @@ class Fruit:
     quiet_steps: int = 0
     hold: int | None = None
     """While dormant: the fixed constraint that holds the fruit still (so that it may sleep)."""
+    drowsy: bool = False
+    """Dormant, and not yet put to sleep: its hold is first read carrying the fruit (``put_to_sleep``)."""
     offset_start: float | None = None
     offset_done: bool = False
     offset_delta: np.ndarray = field(default_factory=lambda: np.zeros(3))
@@ -265,6 +269,8 @@ class StrawberryPlant:
                 continue
             if not fruit.awake:
                 if not (is_near or self._disturbed(fruit)):
+                    if fruit.drowsy:
+                        self._sleep(fruit)
                     continue
                 self._wake(fruit)
             if effectors is None:
@@ -297,7 +303,7 @@ class StrawberryPlant:
 
     def _wake(self, fruit: Fruit) -> None:
         """Awake: the hold goes, the stem's spring acts again, and bullet simulates fruit and stem."""
-        fruit.awake, fruit.quiet_steps = True, 0
+        fruit.awake, fruit.quiet_steps, fruit.drowsy = True, 0, False
         p.removeConstraint(fruit.hold, physicsClientId=self.world.client)
         fruit.hold = None
         for body in (fruit.stem, fruit.truth.body):
@@ -306,7 +312,7 @@ class StrawberryPlant:
 
     def _go_dormant(self, fruit: Fruit) -> None:
         """Dormant: the fruit (slower than 5 mm/s) is stopped and held where it is, its stem's motor is
-        off (the stem hangs between two fixed ends), and both may sleep."""
+        off (the stem hangs between two fixed ends); both are put to sleep once the hold carries the fruit."""
         fruit.awake = False
         cid, body = self.world.client, fruit.truth.body
         pos, orn = p.getBasePositionAndOrientation(body, cid)
@@ -315,8 +321,15 @@ class StrawberryPlant:
                                         childFrameOrientation=orn, physicsClientId=cid)
         p.changeConstraint(fruit.hold, maxForce=1e4, physicsClientId=cid)
         self._release_stem(fruit)
-        for part in (fruit.stem, body):
+        for part in (fruit.stem, body):     # bullet's own rule, until the hook puts them to sleep
             self.world.allow_sleeping(part)
+        fruit.drowsy = True
+
+    def _sleep(self, fruit: Fruit) -> None:
+        """Its hold carries it undisturbed: put the dormant fruit and its stem to sleep."""
+        fruit.drowsy = False
+        for part in (fruit.stem, fruit.truth.body):
+            self.world.put_to_sleep(part)
 
     def _release_stem(self, fruit: Fruit) -> None:
         """The stem's motor off: it hangs between its ends (the fruit held) or free (the fruit picked)."""

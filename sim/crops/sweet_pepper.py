@@ -53,11 +53,13 @@ One fruit (SI units; the scenario gives millimetres and grams):
   an inclined trough whose lower lip pours into the basket. A detached fruit that comes to rest inside
   the basket is ``deposited``; one that reaches the floor outside it is ``lost``.
 
-Cost: a fruit is *dormant*, held at its rest pose by a fixed constraint and simulated without any
-per-step work, until a watched effector comes within ``wake_radius_m`` of its picking point or its
+Cost: a fruit is *dormant*, held where it rests (built, its rest pose) by a fixed constraint, asleep
+(``SimWorld.put_to_sleep``, once the hold carries it) and simulated without any per-step work, until a watched effector comes within ``wake_radius_m`` of its picking point or its
 hold carries a load other than its weight or anything touches it (checked every ``sweep_steps`` steps). It is then *awake*:
 springs applied and load checked every step; it goes back to sleep when no effector is near and it has
 been at rest within 1 mm of its rest pose for ``2 sweep_steps`` steps, and stays awake after detaching until it has landed.
+A body that comes near wakes it too: bullet wakes the sleeping fruit's island, and its hold reads no
+load in that step (``SimWorld``).
 
 Colours (RGBA, with HSV for the colour detectors):
 
@@ -240,6 +242,10 @@ class PepperFruit:
     cut_plane: BladeSweep | None = None
     cut_changed: bool = False
     quiet_steps: int = 0
+    drowsy: bool = False
+    """Dormant, and not yet put to sleep: its hold is first read carrying the fruit, at the next sweep
+    (``SimWorld.put_to_sleep``; in the step after going dormant, the springs applied for it still carry
+    the fruit)."""
     # Per-step constants as plain floats, so the awake fruit's step converts nothing.
     node_rest_xyz: tuple[float, float, float] = field(init=False)
     preload_xyz: tuple[float, float, float] = field(init=False)
@@ -417,6 +423,8 @@ class SweetPepperPlant:
                 if is_near or (sweep and self._hold_disturbed(fruit)):
                     self._wake(fruit)
                 else:
+                    if sweep and fruit.drowsy:
+                        self._put_to_sleep(fruit)
                     continue
             self._update(fruit, is_near)
 
@@ -430,6 +438,7 @@ class SweetPepperPlant:
         return abs(math.sqrt(state[0] ** 2 + state[1] ** 2 + state[2] ** 2) - weight) > max(0.5, 0.3 * weight)
 
     def _wake(self, fruit: PepperFruit) -> None:
+        fruit.drowsy = False
         if fruit.hold is not None:
             p.removeConstraint(fruit.hold, physicsClientId=self.world.client)
             fruit.hold = None
@@ -438,49 +447,67 @@ class SweetPepperPlant:
         fruit.awake = True
 
     def _sleep(self, fruit: PepperFruit) -> None:
+        """Dormant: held where it rests (built, at its rest pose; held at the rest pose instead, a fruit
+        resting a fraction of a millimetre off it was snapped there, and the snap woke it at once) and
+        stopped; put to sleep with its node once the hold carries it (``_put_to_sleep``)."""
         fruit.quiet_steps = 0
-        fruit.hold = p.createConstraint(fruit.truth.body, -1, -1, -1, p.JOINT_FIXED, [0, 0, 0], [0, 0, 0],
-                                        fruit.rest_position.tolist(), childFrameOrientation=fruit.rest_orientation,
-                                        physicsClientId=self.world.client)
-        p.changeConstraint(fruit.hold, maxForce=1e4, physicsClientId=self.world.client)
-        for body in (fruit.truth.body, fruit.node):     # held at rest now: stopped, then free to sleep
-            p.resetBaseVelocity(body, (0, 0, 0), (0, 0, 0), physicsClientId=self.world.client)
+        cid = self.world.client
+        pos, orn = p.getBasePositionAndOrientation(fruit.truth.body, cid)
+        fruit.hold = p.createConstraint(fruit.truth.body, -1, -1, -1, p.JOINT_FIXED, [0, 0, 0], [0, 0, 0], pos,
+                                        childFrameOrientation=orn, physicsClientId=cid)
+        p.changeConstraint(fruit.hold, maxForce=1e4, physicsClientId=cid)
+        for body in (fruit.truth.body, fruit.node):  # bullet's own rule, until the hook puts them to sleep
+            p.resetBaseVelocity(body, (0, 0, 0), (0, 0, 0), physicsClientId=cid)
             self.world.allow_sleeping(body)
-        fruit.awake = False
+        fruit.awake, fruit.drowsy = False, True
+
+    def _put_to_sleep(self, fruit: PepperFruit) -> None:
+        fruit.drowsy = False
+        for body in (fruit.truth.body, fruit.node):
+            self.world.put_to_sleep(body)
 
     def _update(self, fruit: PepperFruit, is_near: bool) -> None:
         if fruit.attach is None:
             self._check_landing(fruit)
             return
-        node_pos, lin, ang = self._apply_springs(fruit)
-        self._check_break(fruit)
-        if fruit.attach is None:
-            return
+        state = self._spring_state(fruit)
+        node_pos, _, _, lin, ang = state
         threshold = self.params.shake_threshold_mm / 1000.0
         displacement = tie_safe(distance(node_pos, fruit.node_rest_xyz), (0.001, threshold, threshold / 2.0),
                                 lambda: np.linalg.norm(np.array(node_pos) - fruit.node_rest))  # node_displacement
-        self._check_shake(fruit, displacement)
         quiet = not is_near and displacement < 0.001 and at_rest(lin, ang)
         fruit.quiet_steps = fruit.quiet_steps + 1 if quiet else 0
         if fruit.quiet_steps >= 2 * self.params.sweep_steps:
-            self._sleep(fruit)
+            self._sleep(fruit)              # before the springs: from the next step on, the hold carries it
+            return
+        self._apply_springs(fruit, state)
+        self._check_break(fruit)
+        if fruit.attach is None:
+            return
+        self._check_shake(fruit, displacement)
 
-    def _apply_springs(self, fruit: PepperFruit) -> tuple[tuple, tuple, tuple]:
-        """Apply the node's and the peduncle's spring-dampers for the next step; return the node's position
-        and the fruit's linear and angular velocity (forces change no state until the next step).
+    def _spring_state(self, fruit: PepperFruit) -> tuple[tuple, tuple, tuple, tuple, tuple]:
+        """The node's position and velocity, and the fruit's orientation and linear and angular velocity."""
+        cid, body = self.world.client, fruit.truth.body
+        pos = p.getBasePositionAndOrientation(fruit.node, cid)[0]
+        orn = p.getBasePositionAndOrientation(body, cid)[1]
+        lin, omega = p.getBaseVelocity(body, cid)
+        return pos, p.getBaseVelocity(fruit.node, cid)[0], orn, lin, omega
+
+    def _apply_springs(self, fruit: PepperFruit, state: tuple[tuple, tuple, tuple, tuple, tuple]) -> None:
+        """Apply the node's and the peduncle's spring-dampers for the next step, from ``_spring_state``
+        (forces change no state until the next step).
 
         Plain floats, evaluated elementwise in the same order as the array expressions
         ``-k (x - x0) - c v`` (+ the weight on z) and ``-k_b r - c_b omega + preload``, so the forces are
         the same doubles. pybullet's positional arguments: it looks keywords up by name on every call."""
         prm, cid, body = self.params, self.world.client, fruit.truth.body
-        pos = p.getBasePositionAndOrientation(fruit.node, cid)[0]
-        (x, y, z), (vx, vy, vz) = pos, p.getBaseVelocity(fruit.node, cid)[0]
+        pos, (vx, vy, vz), orn, _, omega = state
+        x, y, z = pos
         x0, y0, z0 = fruit.node_rest_xyz
         k, c = -prm.plant_stiffness_n_per_m, prm.plant_damping
         force = (k * (x - x0) - c * vx, k * (y - y0) - c * vy, k * (z - z0) - c * vz + fruit.weight)
         p.applyExternalForce(fruit.node, -1, force, pos, p.WORLD_FRAME, cid)
-        orn = p.getBasePositionAndOrientation(body, cid)[1]
-        lin, omega = p.getBaseVelocity(body, cid)
         # _rotation_vector(rest, orn)
         (ax, ay, az), angle = p.getAxisAngleFromQuaternion(p.multiplyTransforms(ORIGIN, orn, ORIGIN,
                                                                                   fruit.rest_inverse)[1])
@@ -490,7 +517,6 @@ class SweetPepperPlant:
         kb, cb = -prm.peduncle_bending_nm_per_rad, prm.peduncle_damping
         torque = (kb * (ax * angle) - cb * wx + tx, kb * (ay * angle) - cb * wy + ty, kb * (az * angle) - cb * wz + tz)
         p.applyExternalTorque(body, -1, torque, p.WORLD_FRAME, cid)
-        return pos, lin, omega
 
     def _check_shake(self, fruit: PepperFruit, displacement: float) -> None:
         """``displacement`` only compares with the thresholds (``tie_safe``); the event reports numpy's."""

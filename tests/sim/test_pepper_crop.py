@@ -17,6 +17,7 @@ from harvest_bt.sim.world import SimWorld
 from test_pepper_rig import rig
 
 PROFILE = "robots/sim_pepper.yaml"
+PUSH_N = 0.1
 
 
 def test_build_counts_sizes_poses_and_colours():
@@ -39,6 +40,54 @@ def test_build_counts_sizes_poses_and_colours():
         assert not p.getContactPoints(bodyA=f.truth.body, physicsClientId=world.client)
     with pytest.raises(ValueError, match="unknown sweet_pepper layout keys"):
         sweet_pepper.Layout.from_mapping({"rows": 2})
+    world.close()
+
+
+def test_a_fruit_that_goes_dormant_off_its_rest_pose_is_held_there_and_stays_asleep():
+    """A steady push holds the awake fruit a fraction of a millimetre off its rest pose until it goes
+    dormant: it is held where it rests, and stays dormant. (Held at its rest pose instead, it was
+    snapped there, and the snap's load on the hold woke it at once; with its springs applied for the
+    step after, the hold read no load then and woke it.)"""
+    world = SimWorld(seed=7)
+    plant = sweet_pepper.build(world, {"fruits": {"count": 1, "ripe_fraction": 1.0}})
+    fruit = plant.fruits[0]
+    world.step(24)
+    world.keep_awake(fruit.truth.body)                              # a script knocks it, then leans on it
+    for step in range(2400):
+        pos = p.getBasePositionAndOrientation(fruit.truth.body, physicsClientId=world.client)[0]
+        force = 3.0 if step < 24 else PUSH_N
+        p.applyExternalForce(fruit.truth.body, -1, [force, 0, 0], pos, p.WORLD_FRAME, physicsClientId=world.client)
+        world.step()
+        if step >= 24 and not fruit.awake:
+            break
+    held = np.array(p.getBasePositionAndOrientation(fruit.truth.body, physicsClientId=world.client)[0])
+    assert not fruit.awake and 1e-4 < np.linalg.norm(held - fruit.rest_position) < 1e-3
+    for _ in range(240 * 3):                                        # its hold's first reading included
+        world.step()
+        assert not fruit.awake
+    assert np.linalg.norm(p.getBasePositionAndOrientation(fruit.truth.body, physicsClientId=world.client)[0] - held) < 1e-6
+    world.close()
+
+
+def test_a_fruit_woken_at_a_sweep_and_at_rest_at_once_goes_dormant_and_stays_asleep():
+    """Knocked for one step, the held fruit wakes at the sweep that reads its hold, is at rest at once,
+    and goes dormant the step before a later sweep reads the new hold: that reading is its weight
+    (with its springs applied for that step, it read nothing and the fruit woke again, every 0.2 s)."""
+    world = SimWorld(seed=7)
+    plant = sweet_pepper.build(world, {"fruits": {"count": 1, "ripe_fraction": 1.0}})
+    fruit, sweep = plant.fruits[0], plant.params.sweep_steps
+    world.step(sweep)
+    world.keep_awake(fruit.truth.body)                              # a script knocks it in step 2 sweeps
+    world.step(sweep - 1)
+    pos = p.getBasePositionAndOrientation(fruit.truth.body, physicsClientId=world.client)[0]
+    p.applyExternalForce(fruit.truth.body, -1, [0, 0, -2.0], pos, p.WORLD_FRAME, physicsClientId=world.client)
+    world.step()
+    assert fruit.awake
+    world.step(2 * sweep)
+    assert not fruit.awake                                          # dormant after 2 sweeps at rest
+    for _ in range(240 * 2):
+        world.step()
+        assert not fruit.awake
     world.close()
 
 

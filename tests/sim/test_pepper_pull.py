@@ -11,6 +11,7 @@ def _pull(world, fruit, direction, max_force_n, seconds=1.5):
     """A rigid hand welded to the fruit, moved 0.4 m away along ``direction`` but pulling with at most
     ``max_force_n`` (its constraint yields beyond that). Returns the largest attachment load seen."""
     cid = world.client
+    world.keep_awake(fruit.truth.body)       # a dormant fruit sleeps, and ignores a moved constraint
     pos, orn = p.getBasePositionAndOrientation(fruit.truth.body, physicsClientId=cid)
     hand = p.createConstraint(fruit.truth.body, -1, -1, -1, p.JOINT_FIXED, [0, 0, 0], [0, 0, 0], pos,
                               childFrameOrientation=orn, physicsClientId=cid)

@@ -21,8 +21,15 @@ def _one_fruit(stem_mm, seed=3):
     return world, plant, plant.fruits[0]
 
 
+def _scripted(world, fruit):
+    """A script is about to load the fruit: keep it awake (a dormant fruit sleeps, and a sleeping body
+    ignores forces and moved constraints: SimWorld)."""
+    world.keep_awake(fruit.truth.body)
+
+
 def _hand(world, fruit):
     """A rigid hand (the lab operator's) welded to the fruit."""
+    _scripted(world, fruit)
     pos, orn = p.getBasePositionAndOrientation(fruit.truth.body, physicsClientId=world.client)
     hand = p.createConstraint(fruit.truth.body, -1, -1, -1, p.JOINT_FIXED, [0, 0, 0], [0, 0, 0], pos,
                               childFrameOrientation=orn, physicsClientId=world.client)
@@ -85,6 +92,7 @@ def test_the_stem_stretches_by_load_over_its_stiffness(load_n):
     solver sag). It bobs on the stem about that depth (+-1.5 mm at 2 N), so the depth is the mean over the second second."""
     world, plant, fruit = _one_fruit(2.17)
     rest = _fruit_position(world, fruit)
+    _scripted(world, fruit)
     drops = []
     for step in range(480):
         p.applyExternalForce(fruit.truth.body, -1, [0, 0, -load_n], _fruit_position(world, fruit).tolist(), p.WORLD_FRAME,
@@ -97,11 +105,11 @@ def test_the_stem_stretches_by_load_over_its_stiffness(load_n):
 
 
 def test_a_dormant_fruit_is_held_still_sleeps_and_wakes_when_pulled():
-    """No effector near: the fruit is held where it rests and bullet puts it to sleep, so a scripted pull
-    does nothing until the script wakes it; then the pull wakes the fruit and its stem's spring takes it."""
-    world, plant, fruit = _one_fruit(2.17)
+    """No effector near: the fruit is held where it rests and put to sleep at once (not after bullet's 2 s
+    at rest), so a scripted pull does nothing until the script wakes it; then the pull wakes the fruit
+    and its stem's spring takes it."""
+    world, plant, fruit = _one_fruit(2.17)                # 1 s after building
     rest = _fruit_position(world, fruit)
-    world.step(720)                                      # bullet's 2 s at rest, and more
     for _ in range(24):
         p.applyExternalForce(fruit.truth.body, -1, [0, 0, -1.0], rest.tolist(), p.WORLD_FRAME, physicsClientId=world.client)
         world.step()
@@ -120,10 +128,39 @@ def test_a_dormant_fruit_is_held_still_sleeps_and_wakes_when_pulled():
     assert fruit.awake and np.mean(drops[240:]) == pytest.approx(1.0 / plant.params.stem_stiffness_n_m, rel=0.3)
 
 
+def _pass_over(world, fruit, clearance_m):
+    """A 1 cm ball, held and awake, passes over the dormant fruit ``clearance_m`` above its top (below
+    zero: through it); the step at which the fruit woke, or None."""
+    cid = world.client
+    pos = _fruit_position(world, fruit)
+    ball = p.createMultiBody(0.05, p.createCollisionShape(p.GEOM_SPHERE, radius=0.01, physicsClientId=cid), -1,
+                             (pos + [0.2, 0, 0]).tolist(), physicsClientId=cid)
+    hold = p.createConstraint(ball, -1, -1, -1, p.JOINT_FIXED, [0, 0, 0], [0, 0, 0], (pos + [0.2, 0, 0]).tolist(),
+                              physicsClientId=cid)
+    world.keep_awake(ball)
+    for step in range(480):
+        target = pos + [0.2 - 0.4 * step / 480, 0.0, fruit.radius + 0.01 + clearance_m]
+        p.changeConstraint(hold, target.tolist(), maxForce=50, physicsClientId=cid)
+        world.step()
+        if fruit.awake:
+            return step
+    return None
+
+
+def test_a_body_that_comes_near_a_sleeping_fruit_wakes_it_before_it_touches():
+    """Bullet wakes the fruit's island once the ball's bounding box overlaps it, and its hold reads no
+    load in that step: the fruit wakes then, so the ball, 5 mm over it, never meets a fruit held rigid
+    (the ball's path would touch it from step 222 on, were it 5 mm lower)."""
+    world, plant, fruit = _one_fruit(2.17)
+    woke = _pass_over(world, fruit, 0.005)
+    assert woke is not None and woke < 200
+
+
 def test_a_lifted_fruit_rises_straight_up_as_its_stem_bows():
     """Pushed up, the stem shortens freely (a slender stem buckles) instead of swinging the fruit sideways."""
     world, plant, fruit = _one_fruit(2.17)
     rest = _fruit_position(world, fruit)
+    _scripted(world, fruit)
     for _ in range(120):
         p.applyExternalForce(fruit.truth.body, -1, [0, 0, 2 * fruit.mass * 9.81], _fruit_position(world, fruit).tolist(), p.WORLD_FRAME,
                              physicsClientId=world.client)
