@@ -64,6 +64,11 @@ def format_trace(records: list[dict[str, Any]], node_glob: str | None = None) ->
         if kind == "header":
             yield (f"tree {record['tree']}  robot {record.get('robot')}  scenario {record.get('scenario')}  "
                    f"seed {record.get('seed')}  {record.get('tick_hz')} Hz")
+        elif kind == "settle":
+            events = [e for e in record["events"] if keep(e.get("node", ""))]
+            if events:
+                yield f"settle       t={record['t']:9.3f} s  (after the tree ended)"
+                yield from _event_lines(events)
         elif kind == "result":
             yield f"result {record['status']}  " + _fields(record, ("record", "status"))
         elif "tick" in record:
@@ -81,5 +86,9 @@ def _format_tick(record: dict[str, Any], keep: Any) -> Iterator[str]:
         yield f"    {status:<8} {path}"
     for path in halted:
         yield f"    {'HALTED':<8} {path}"
+    yield from _event_lines(events)
+
+
+def _event_lines(events: list[dict[str, Any]]) -> Iterator[str]:
     for event in events:
         yield f"    * {event['event']:<10} {event.get('node', '')}  " + _fields(event, ("event", "node"))

@@ -202,6 +202,12 @@ class Robot:
     def drain_events(self) -> list[dict[str, Any]]:
         return self.backend.drain_events() if self.backend is not None else []
 
+    def settle(self) -> list[dict[str, Any]] | None:
+        """After the run, a simulation lets what is still moving come to rest (released fruits land);
+        the world events of that, or None without a simulation that settles."""
+        settle = getattr(self.backend, "settle", None)
+        return settle() if settle is not None else None
+
     def metrics(self) -> dict[str, Any]:
         return self.backend.metrics() if self.backend is not None else {}
 

@@ -146,6 +146,7 @@ class Runtime:
             status, reason = "FAULT", _one_line(exc)
             self._stop_safely(reason)
         wall = time.perf_counter() - wall_start
+        self._settle(clock.now, tracing)
         result = RunResult(status, tick + 1, round(clock.now, 6), wall, self._metrics(),
                            dict(sorted(self.ctx.failures.items())), reason)
         if tracing:
@@ -181,6 +182,14 @@ class Runtime:
                 detail = f": {node.feedback_message}" if node.feedback_message else ""
                 return f"{node.trace_path} failed{detail}"
         return None
+
+    def _settle(self, now: float, tracing: bool) -> None:
+        """Let the simulation bring released fruits to rest, so the result counts them; its world
+        events go into a ``settle`` record (not a tick: the tree no longer runs)."""
+        settle = getattr(self.robot, "settle", None)      # a robot without a simulation has nothing to settle
+        events = settle() if settle is not None else None
+        if events is not None and tracing:
+            self.trace.write({"record": "settle", "t": round(now, 6), "events": events})
 
     def _metrics(self) -> dict[str, Any]:
         metrics = dict(self.ctx.metrics)

@@ -1,15 +1,17 @@
-"""Tick traces: JSON lines, a header, one record per tick, a result.
+"""Tick traces: JSON lines, a header, one record per tick, a settle record, a result.
 
 Record shapes::
 
     {"record": "header", "tree": ..., "robot": ..., "scenario": ..., "seed": ..., "params": {...}, ...}
     {"tick": k, "t": seconds, "nodes": [[path, status], ...], "halted": [path, ...], "events": [...]}
+    {"record": "settle", "t": seconds, "events": [...]}
     {"record": "result", "status": "SUCCESS", "ticks": ..., "sim_time_s": ..., "metrics": {...}, ...}
 
 ``nodes`` lists every node ticked in that tick, in the order py_trees visits them (children before
 their parent); ``halted`` the nodes stopped without being ticked. Every record is flushed as it is
 written, so a crash keeps every tick before it. Tick records hold no wall-clock values, so the same
-inputs give a byte-identical trace.
+inputs give a byte-identical trace. ``settle`` (simulated robots) holds the world events after the
+tree ended, while released fruits landed (``deposit``, ``lost``, ``damage``); the result counts them.
 """
 
 from __future__ import annotations

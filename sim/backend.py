@@ -3,8 +3,8 @@
 A robot profile with ``simulation: {driver: sim.pybullet, physics_hz: 240}`` builds this first;
 ``start`` loads the scenario (with the ``--set scenario.*`` overrides) and builds the scene, and the
 drivers built after it find the world in ``robot.backend.scene``. The runtime then calls
-``advance_to(t)`` before every tick, drains the world's events into the trace and reads the
-fruit metrics at the end.
+``advance_to(t)`` before every tick, drains the world's events into the trace, lets released
+fruits land once the tree has ended (``settle``) and reads the fruit metrics.
 """
 
 from __future__ import annotations
@@ -18,6 +18,12 @@ from harvest_bt.sim.scene import Scene, build_scene
 from harvest_bt.sim.world import gui_unavailable
 
 from harvest_bt.errors import ConfigError, Location, Problem
+
+
+SETTLE_MAX_S = 5.0
+"""How long ``settle`` waits at most for released fruits to land."""
+SETTLE_STEPS = 24
+"""``settle`` checks every 0.1 s of physics (at 240 Hz)."""
 
 
 @dataclass(frozen=True)
@@ -54,6 +60,7 @@ class PybulletBackend:
     def __init__(self, params: PybulletParams, robot: Any) -> None:
         self.params = params
         self.scene: Scene | None = None
+        self._mission_end_s: float | None = None
 
     @staticmethod
     def check(params: PybulletParams, scenario: str | None, overrides: dict[str, str]) -> None:
@@ -75,10 +82,22 @@ class PybulletBackend:
     def drain_events(self) -> list[dict[str, Any]]:
         return self.scene.world.drain_events()
 
+    def settle(self, max_s: float = SETTLE_MAX_S) -> list[dict[str, Any]]:
+        """After the mission: step the world (the robot still, its drivers holding) until every detached
+        fruit has landed, deposited or lost, for at most ``max_s``; return the world events of those
+        steps. So a fruit released in the mission's last moments counts: a fruit still rolling on the
+        crate's floor when the tree ended was not yet deposited. ``cycle_time_s`` stays per mission time."""
+        world = self.scene.world
+        self._mission_end_s = world.time
+        until = world.time + max_s
+        while world.time < until and any(not (f.attached or f.deposited or f.lost) for f in world.fruits):
+            world.step(SETTLE_STEPS)
+        return world.drain_events()
+
     def metrics(self) -> dict[str, Any]:
         """Fruit outcomes from the ground truth: how many were ripe, detached, damaged, deposited, lost,
-        ``harvested`` (ripe, deposited and undamaged) and ``cycle_time_s`` (simulated time of the run
-        so far per harvested fruit; absent when nothing was harvested)."""
+        ``harvested`` (ripe, deposited and undamaged) and ``cycle_time_s`` (simulated time of the mission
+        so far, or up to its end once settled, per harvested fruit; absent when nothing was harvested)."""
         counts: Counter = Counter()
         for fruit in self.scene.world.fruits:
             counts["fruits"] += 1
@@ -90,7 +109,8 @@ class PybulletBackend:
             counts["harvested"] += fruit.ripe and fruit.deposited and not fruit.damaged
         out: dict[str, Any] = dict(counts)
         if counts["harvested"]:
-            out["cycle_time_s"] = round(self.scene.world.time / counts["harvested"], 3)
+            mission_s = self.scene.world.time if self._mission_end_s is None else self._mission_end_s
+            out["cycle_time_s"] = round(mission_s / counts["harvested"], 3)
         return out
 
     def close(self) -> None:

@@ -9,6 +9,7 @@ import pytest
 from harvest_bt.behaviours.regulate.pps_forces import offset_moments, uneven_differences
 from harvest_bt.sim.calibrate_strawberry_gripper import (approach, grasp_scene, pre_position, regulate,
                                                            step_response)
+from harvest_bt.robot import Robot, load_profile
 from harvest_bt.sim.crops import strawberry
 from harvest_bt.sim.world import SimWorld
 
@@ -243,6 +244,31 @@ def test_fruit_released_over_the_crate_is_deposited():
     p.removeConstraint(hand, physicsClientId=world.client)
     world.step(480)
     assert fruit.truth.deposited and not fruit.truth.lost
+
+
+def test_a_fruit_released_as_the_mission_ends_lands_before_the_result_counts_it():
+    """The backend's ``settle``: after the tree, the world steps until the released fruit is in the crate
+    (its ``deposit`` is a settle event), and the cycle time is still per mission time."""
+    robot = Robot(load_profile("robots/sim_strawberry.yaml"), "strawberry_standard", seed=0)
+    try:
+        world, plant = robot.backend.scene.world, robot.backend.scene.crop
+        fruit = next(f for f in plant.fruits if f.truth.ripe)
+        hand, pos, orn = _hand(world, fruit)
+        _pull_down(world, fruit, hand, pos, orn, speed=0.05)
+        cx, cy = plant.layout.crate_position
+        _move(world, hand, np.array([cx, cy, 0.2]), orn)
+        world.step(240)
+        p.removeConstraint(hand, physicsClientId=world.client)          # let go: the mission ends now
+        world.drain_events()
+        end = world.time
+        assert not fruit.truth.deposited and robot.metrics()["deposited"] == 0
+        events = robot.settle()
+        assert [e["event"] for e in events] == ["deposit"] and events[0]["t"] > end
+        metrics = robot.metrics()
+        assert metrics["deposited"] == metrics["harvested"] == 1 and world.time < end + 2.0
+        assert metrics["cycle_time_s"] == pytest.approx(end, abs=1e-3)
+    finally:
+        robot.close()
 
 
 def test_build_counts_ripeness_and_colours():

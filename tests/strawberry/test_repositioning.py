@@ -10,7 +10,7 @@ import numpy as np
 
 from grasp_harness import fruit_position, robot_at_fruit, run_on
 
-from harvest_bt.sim.backend import PybulletBackend
+from harvest_bt.sim.backend import PybulletBackend, PybulletParams
 from harvest_bt.sim.world import FruitTruth
 
 
@@ -62,7 +62,7 @@ def test_mission_metrics_count_harvested_fruit_and_the_cycle_time():
               FruitTruth(1, 2, "strawberry", ripe=True, attached=False, deposited=True, damaged=True),
               FruitTruth(2, 3, "strawberry", ripe=False, attached=False, deposited=True),
               FruitTruth(3, 4, "strawberry", ripe=True)]
-    backend = PybulletBackend.__new__(PybulletBackend)
+    backend = PybulletBackend(PybulletParams(), robot=None)
     backend.scene = SimpleNamespace(world=SimpleNamespace(fruits=fruits, time=42.0))
     metrics = backend.metrics()
     assert metrics["harvested"] == 1 and metrics["cycle_time_s"] == 42.0
