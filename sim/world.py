@@ -138,10 +138,10 @@ class SimWorld:
                          physicsClientId=self.client)
 
     def put_to_sleep(self, body: int) -> None:
-        """``allow_sleeping`` and sleep now, for a body its model stopped and holds: without it bullet
-        waits 2 s of stillness, and a fruit near a passing arm was dormant for less than that. Only
-        once its hold has been solved (a step after it was made): put to sleep at once, a fruit's new
-        hold was never solved, read no load, and the fruit woke again."""
+        """``allow_sleeping``, and sleep now: for a body its model stopped and holds (without it bullet
+        waits 2 s of stillness, and a fruit near a passing arm was dormant for less than that). Call it
+        once the hold has been solved, a step after it was made: a fruit put to sleep in the same step
+        kept a hold that was never solved, read no load, and woke the fruit again."""
         p.changeDynamics(body, -1, activationState=p.ACTIVATION_STATE_ENABLE_SLEEPING | p.ACTIVATION_STATE_SLEEP,
                          sleepThreshold=SLEEP_MOTION, physicsClientId=self.client)
 

@@ -53,11 +53,11 @@ and after it is detached until it lands; it goes dormant once none of these has 
 and the stem's spring; a dormant fruit carries just its weight, far below any threshold. It is held
 where it rests by a fixed constraint (its stem's motor off, the stem hanging between two fixed ends)
 and costs one load reading per step; once its hold carries it (the next step), it and its stem are
-put to sleep (``SimWorld.put_to_sleep``: a body must be still for that). A disturbance of the hold wakes the fruit
-in that step: the hold goes and the stem's spring takes the load. So does a body that comes near:
-bullet then wakes the fruit's island, and the hold reads no load in that step (``SimWorld``), so the
-body finds the fruit hanging free, not held rigid. Built, a stem is stretched by the weight it
-carries, so its spring starts in balance. A fruit deposited or lost may sleep again.
+put to sleep (``SimWorld.put_to_sleep``: a body must be still for that). A disturbance of the hold
+wakes the fruit in that step: the hold goes and the stem's spring takes the load. So does a body
+that comes near: bullet then wakes the fruit's island, and the hold reads no load in that step
+(``SimWorld``), so the body finds the fruit hanging free, not held rigid. Built, a stem is stretched
+by the weight it carries, so its spring starts in balance. A fruit deposited or lost may sleep again.
 
 Events (``world.emit``): ``detach`` (fruit, force_n, bend_deg), ``damage`` (fruit, force_n, cause),
 ``deposit`` (fruit), ``lost`` (fruit).
@@ -270,7 +270,7 @@ class StrawberryPlant:
             if not fruit.awake:
                 if not (is_near or self._disturbed(fruit)):
                     if fruit.drowsy:
-                        self._sleep(fruit)
+                        self._put_to_sleep(fruit)
                     continue
                 self._wake(fruit)
             if effectors is None:
@@ -325,7 +325,7 @@ class StrawberryPlant:
             self.world.allow_sleeping(part)
         fruit.drowsy = True
 
-    def _sleep(self, fruit: Fruit) -> None:
+    def _put_to_sleep(self, fruit: Fruit) -> None:
         """Its hold carries it undisturbed: put the dormant fruit and its stem to sleep."""
         fruit.drowsy = False
         for part in (fruit.stem, fruit.truth.body):

@@ -54,10 +54,13 @@ One fruit (SI units; the scenario gives millimetres and grams):
   the basket is ``deposited``; one that reaches the floor outside it is ``lost``.
 
 Cost: a fruit is *dormant*, held where it rests (built, its rest pose) by a fixed constraint, asleep
-(``SimWorld.put_to_sleep``, once the hold carries it) and simulated without any per-step work, until a watched effector comes within ``wake_radius_m`` of its picking point or its
-hold carries a load other than its weight or anything touches it (checked every ``sweep_steps`` steps). It is then *awake*:
-springs applied and load checked every step; it goes back to sleep when no effector is near and it has
-been at rest within 1 mm of its rest pose for ``2 sweep_steps`` steps, and stays awake after detaching until it has landed.
+(``SimWorld.put_to_sleep``, once the hold carries it) and simulated without any per-step work, until a
+watched effector comes within ``wake_radius_m`` of its picking point or its hold carries a load other
+than its weight or anything touches it (checked every ``sweep_steps`` steps). It is then *awake*:
+springs applied and load checked every step; it goes dormant again when no effector is near and it
+has been at rest within 1 mm of its rest pose for ``2 sweep_steps`` steps (before its springs are
+applied for the next step, so the hold alone carries it from then on), and stays awake after
+detaching until it has landed.
 A body that comes near wakes it too: bullet wakes the sleeping fruit's island, and its hold reads no
 load in that step (``SimWorld``).
 
@@ -244,8 +247,7 @@ class PepperFruit:
     quiet_steps: int = 0
     drowsy: bool = False
     """Dormant, and not yet put to sleep: its hold is first read carrying the fruit, at the next sweep
-    (``SimWorld.put_to_sleep``; in the step after going dormant, the springs applied for it still carry
-    the fruit)."""
+    (``SimWorld.put_to_sleep``)."""
     # Per-step constants as plain floats, so the awake fruit's step converts nothing.
     node_rest_xyz: tuple[float, float, float] = field(init=False)
     preload_xyz: tuple[float, float, float] = field(init=False)
@@ -446,7 +448,7 @@ class SweetPepperPlant:
             self.world.keep_awake(body)
         fruit.awake = True
 
-    def _sleep(self, fruit: PepperFruit) -> None:
+    def _go_dormant(self, fruit: PepperFruit) -> None:
         """Dormant: held where it rests (built, at its rest pose; held at the rest pose instead, a fruit
         resting a fraction of a millimetre off it was snapped there, and the snap woke it at once) and
         stopped; put to sleep with its node once the hold carries it (``_put_to_sleep``)."""
@@ -478,7 +480,7 @@ class SweetPepperPlant:
         quiet = not is_near and displacement < 0.001 and at_rest(lin, ang)
         fruit.quiet_steps = fruit.quiet_steps + 1 if quiet else 0
         if fruit.quiet_steps >= 2 * self.params.sweep_steps:
-            self._sleep(fruit)              # before the springs: from the next step on, the hold carries it
+            self._go_dormant(fruit)         # before the springs: from the next step on, the hold carries it
             return
         self._apply_springs(fruit, state)
         self._check_break(fruit)
@@ -853,7 +855,7 @@ def _add_fruit(world: SimWorld, plant: SweetPepperPlant, fruit_id: int, d: _Draf
                         weight=(total + prm.node_mass_kg) * GRAVITY,
                         strength=break_force(d.diameter_mm, prm.tensile_strength_mpa))
     plant.fruits.append(fruit)
-    plant._sleep(fruit)
+    plant._go_dormant(fruit)
 
 
 def build(world: SimWorld, scenario: Any) -> SweetPepperPlant:

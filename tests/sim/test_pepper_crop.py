@@ -65,7 +65,8 @@ def test_a_fruit_that_goes_dormant_off_its_rest_pose_is_held_there_and_stays_asl
     for _ in range(240 * 3):                                        # its hold's first reading included
         world.step()
         assert not fruit.awake
-    assert np.linalg.norm(p.getBasePositionAndOrientation(fruit.truth.body, physicsClientId=world.client)[0] - held) < 1e-6
+    still = p.getBasePositionAndOrientation(fruit.truth.body, physicsClientId=world.client)[0]
+    assert np.linalg.norm(still - held) < 1e-6
     world.close()
 
 
