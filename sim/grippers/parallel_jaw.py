@@ -290,8 +290,9 @@ class ParallelJawModel:
 
     @property
     def held_only_by_hook(self) -> tuple[list[int], float]:
-        """The joints nothing but the servo's step hook holds (their pybullet motors are off and their
-        limits do not keep them on the slides), and the servo's present force limit (N)."""
+        """The joints nothing but the servo's step hook holds (their pybullet motors are off until the
+        hook parks them, and their limits do not keep them on the slides), and the servo's present
+        force limit (N)."""
         return list(self.jaw_links), self.servo.force_limit
 
     # ---- motion -------------------------------------------------------------------------------
