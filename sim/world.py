@@ -168,8 +168,8 @@ class SimWorld:
             self.step(target - self.steps)
 
     def emit(self, event: str, **fields: Any) -> None:
-        """Queue a world event (detach, damage, lost, ...) for the tick trace."""
-        self._events.append({"event": event, "t": round(self.time, 6), **fields})
+        """Queue a world event (detach, damage, lost, ...) for the tick trace, as node ``world``."""
+        self._events.append({"node": "world", "event": event, "t": round(self.time, 6), **fields})
 
     def drain_events(self) -> list[dict[str, Any]]:
         events, self._events = self._events, []

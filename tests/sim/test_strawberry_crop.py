@@ -263,7 +263,8 @@ def test_a_fruit_released_as_the_mission_ends_lands_before_the_result_counts_it(
         end = world.time
         assert not fruit.truth.deposited and robot.metrics()["deposited"] == 0
         events = robot.settle()
-        assert [e["event"] for e in events] == ["deposit"] and events[0]["t"] > end
+        assert [(e["node"], e["event"], e["fruit"]) for e in events] == [("world", "deposit", fruit.truth.fruit_id)]
+        assert events[0]["t"] > end
         metrics = robot.metrics()
         assert metrics["deposited"] == metrics["harvested"] == 1 and world.time < end + 2.0
         assert metrics["cycle_time_s"] == pytest.approx(end, abs=1e-3)
