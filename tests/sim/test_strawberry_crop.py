@@ -150,8 +150,8 @@ def _pass_over(world, fruit, clearance_m):
 
 def test_a_body_that_comes_near_a_sleeping_fruit_wakes_it_before_it_touches():
     """Bullet wakes the fruit's island once the ball's bounding box overlaps it, and its hold reads no
-    load in that step: the fruit wakes then, so the ball, 5 mm over it, never meets a fruit held rigid
-    (the ball's path would touch it from step 222 on, were it 5 mm lower)."""
+    load in that step: the fruit wakes then, before anything touches it (a path 10 mm lower, 5 mm into
+    the fruit's top, touches it from step 222 on)."""
     world, plant, fruit = _one_fruit(2.17)
     woke = _pass_over(world, fruit, 0.005)
     assert woke is not None and woke < 200
