@@ -186,8 +186,7 @@ class Runtime:
     def _settle(self, now: float, tracing: bool) -> None:
         """Let the simulation bring released fruits to rest, so the result counts them; its world
         events go into a ``settle`` record (not a tick: the tree no longer runs)."""
-        settle = getattr(self.robot, "settle", None)      # a robot without a simulation has nothing to settle
-        events = settle() if settle is not None else None
+        events = self.robot.settle() if self.robot is not None else None
         if events is not None and tracing:
             self.trace.write({"record": "settle", "t": round(now, 6), "events": events})
 

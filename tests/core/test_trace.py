@@ -65,6 +65,9 @@ class RecordingRobot:
     def metrics(self) -> dict:
         return {"harvested": 0}
 
+    def settle(self) -> None:
+        return None
+
     def safe_stop(self, reason: str) -> None:
         self.stops.append(reason)
 
