@@ -35,6 +35,10 @@ Also reported: ``bare_rest_rtf`` and ``rest_overhead = bare_rest_rtf / rtf - 1``
 the world at rest (``overhead``'s definition before), and, for readers of earlier results, the same
 baseline under its earlier names: ``bare_moving_rtf`` (= ``bare_rtf``) and ``model_overhead``
 (= ``overhead``).
+
+``step_modules_compiled``: whether the per-step modules ran compiled (``harvest_bt.compiled``); from
+their source (an edit since the build, or ``HARVEST_BT_PURE_PYTHON=1``) the episode is slower.
+
 Rounds alternate episode and the baselines in one process (so all see the same machine load) and
 medians are reported. Everything runs in one process on one core (pybullet steps on the calling
 thread).
@@ -53,6 +57,7 @@ from typing import Any
 import numpy as np
 import pybullet as p
 
+from harvest_bt.compiled import compiled_modules, recorded_sources
 from harvest_bt.errors import ConfigError
 from harvest_bt.loader import load_mission
 from harvest_bt.robot import Profile, Robot, load_profile, packaged
@@ -252,4 +257,5 @@ def run(quick: bool = False) -> dict:
         except Exception as exc:  # noqa: BLE001 - reported, so a half-built crop does not hide the others
             skipped[crop] = f"failed: {type(exc).__name__}: {exc}"
     return {"crops": crops, "not_measured": skipped, "ticks": ticks, "rounds": rounds,
+            "step_modules_compiled": all(compiled_modules().values()) and bool(recorded_sources()),
             "targets": {"rtf_min": 30.0, "overhead_max": 0.25}}

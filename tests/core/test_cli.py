@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 import zipfile
@@ -126,11 +127,13 @@ def test_unknown_tree_name_is_an_error():
 
 
 def test_the_wheel_ships_trees_profiles_and_scenarios_under_namespaced_names(tmp_path):
+    # without compiling the step modules: what this checks is the files and their names
     done = subprocess.run([sys.executable, "-m", "pip", "wheel", str(REPO), "--no-deps",
-                           "-q", "-w", str(tmp_path)], capture_output=True, text=True)
+                           "-q", "-w", str(tmp_path)], capture_output=True, text=True,
+                          env={**os.environ, "HARVEST_BT_PURE_PYTHON": "1"})
     assert done.returncode == 0, done.stderr
     (wheel,) = tmp_path.glob("harvest_bt-*.whl")
     names = zipfile.ZipFile(wheel).namelist()
     assert {"harvest_bt/trees/strawberry.yaml", "harvest_bt/robots/sim_strawberry.yaml",
             "harvest_bt/sim/scenarios/strawberry_standard.yaml", "harvest_bt/behaviours/detect/detect.py"} <= set(names)
-    assert {name.split("/")[0] for name in names} == {"harvest_bt", wheel.name.split("-py3")[0] + ".dist-info"}
+    assert {name.split("/")[0] for name in names} == {"harvest_bt", "-".join(wheel.name.split("-")[:2]) + ".dist-info"}
