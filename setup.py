@@ -6,10 +6,10 @@ Installing never adds a bare ``sim`` or ``robots`` module: ``behaviours/`` is im
 
 ``STEP_MODULES`` run in every physics step (the world's step loop and its step hooks: the crops,
 grippers, tactile sensors and the arm). They are compiled from their unchanged Python source, which
-halves what they cost per step; the results are the same to the bit. Each is optional: where it
-cannot be compiled, its Python runs (``HARVEST_BT_PURE_PYTHON=1`` builds none). The build records each source's SHA-256 in
-``harvest_bt/compiled_sources.json``, so that a module edited since is run from its source
-(``harvest_bt/compiled.py``).
+takes about a quarter off what they cost per step; the results are the same to the bit. Each is
+optional: where it cannot be compiled, its Python runs (``HARVEST_BT_PURE_PYTHON=1`` builds none).
+The build records each source's SHA-256 in ``harvest_bt/compiled_sources.json``, so that a module
+edited since is run from its source (``harvest_bt/compiled.py``).
 """
 
 import hashlib
@@ -45,7 +45,7 @@ STEP_MODULES = (
 MANIFEST = Path("harvest_bt/compiled_sources.json")
 CYTHON_DIRECTIVES = {
     "language_level": 3,
-    "binding": True,              # functions keep Python's introspection (signatures, monkeypatching in tests)
+    "binding": True,              # functions behave as Python's: bound as methods, with their signatures
     "annotation_typing": False,   # annotations stay hints: Python's semantics, not C types
 }
 

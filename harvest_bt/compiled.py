@@ -43,21 +43,21 @@ def _digest(path: Path) -> str | None:
 
 
 class FreshCompiledOnly(importlib.abc.MetaPathFinder):
-    """Finds a recorded module as usual, but from its ``.py`` where that is not what was compiled
-    (with ``pure``, always from its ``.py``)."""
+    """Finds a compiled module of the package as usual, but from its ``.py`` where that is not the
+    source it was compiled from (a module no longer recorded: any source), or, with ``pure``, always."""
 
     def __init__(self, recorded: dict[str, str], pure: bool = False) -> None:
         self.recorded, self.pure = recorded, pure
 
     def find_spec(self, fullname: str, path: Sequence[str] | None, target: object = None):
-        digest = self.recorded.get(fullname)
-        if digest is None or path is None:
+        if path is None or not fullname.startswith("harvest_bt."):
             return None
         spec = importlib.machinery.PathFinder.find_spec(fullname, path)
         if spec is None or not isinstance(spec.loader, importlib.machinery.ExtensionFileLoader):
-            return None                     # not compiled here: the usual import finds the .py
+            return None                     # not compiled: the usual import finds the .py
         source = Path(spec.origin).with_name(fullname.rpartition(".")[2] + ".py")
-        if not self.pure and _digest(source) in (digest, None):
+        digest = _digest(source)
+        if digest is None or (not self.pure and digest == self.recorded.get(fullname)):
             return None                     # compiled from this very source (or shipped without it)
         return importlib.util.spec_from_file_location(fullname, source)
 

@@ -40,10 +40,12 @@ def test_a_module_whose_source_changed_is_found_as_python():
     assert isinstance(module.__loader__, importlib.machinery.ExtensionFileLoader)
     same = FreshCompiledOnly(recorded_sources())
     assert same.find_spec(COMMON, path) is None          # the usual import: the compiled module
-    changed = FreshCompiledOnly({COMMON: "0" * 64})
-    spec = changed.find_spec(COMMON, path)
-    assert spec is not None and spec.origin.endswith("common.py")
-    assert isinstance(spec.loader, importlib.machinery.SourceFileLoader)
+    for finder in (FreshCompiledOnly({COMMON: "0" * 64}),     # its source changed since the build
+                   FreshCompiledOnly({}),                      # no longer one of the compiled modules
+                   FreshCompiledOnly(recorded_sources(), pure=True)):
+        spec = finder.find_spec(COMMON, path)
+        assert spec is not None and spec.origin.endswith("common.py")
+        assert isinstance(spec.loader, importlib.machinery.SourceFileLoader)
 
 
 
