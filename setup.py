@@ -51,6 +51,7 @@ CYTHON_DIRECTIVES = {
 
 
 def source_of(module: str) -> str:
+    """The source file of a module: ``harvest_bt.sim.world`` -> ``sim/world.py``."""
     package, _, name = module.rpartition(".")
     top = max((p for p in PACKAGE_DIRS if package == p or package.startswith(p + ".")), key=len)
     folder = Path(PACKAGE_DIRS[top], *package[len(top):].split(".")[1:])
@@ -59,7 +60,7 @@ def source_of(module: str) -> str:
 
 def step_extensions() -> list:
     """The compiled step modules, and the manifest of the sources they were compiled from."""
-    if os.environ.get("HARVEST_BT_PURE_PYTHON") == "1":
+    if os.environ.get("HARVEST_BT_PURE_PYTHON") == "1":     # harvest_bt.compiled.PURE_PYTHON
         return []
     try:
         from Cython.Build import cythonize
