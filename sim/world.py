@@ -91,6 +91,8 @@ SLEEP_MOTION = 1e-4
 """A sleep-enabled body falls asleep once v^2 + omega^2 + its joint rates^2 (SI units) stayed below this
 for 2 s (bullet's timeout): about 1 cm/s. Bullet's default, 0.05 (22 cm/s), would freeze a fruit
 mid-swing."""
+HOLD_FORCE_N = 1e4
+"""``hold_still``'s force limit: far above any load a fruit's hold reads (its weight, a push)."""
 
 
 class SimWorld:
@@ -144,6 +146,16 @@ class SimWorld:
         kept a hold that was never solved, read no load, and woke the fruit again."""
         p.changeDynamics(body, -1, activationState=p.ACTIVATION_STATE_ENABLE_SLEEPING | p.ACTIVATION_STATE_SLEEP,
                          sleepThreshold=SLEEP_MOTION, physicsClientId=self.client)
+
+    def hold_still(self, body: int) -> int:
+        """Stop ``body`` and hold it where it is with a fixed constraint (up to ``HOLD_FORCE_N``); return
+        the constraint. A crop's dormant fruit is held so, until a load on the hold wakes it."""
+        pos, orn = p.getBasePositionAndOrientation(body, self.client)
+        p.resetBaseVelocity(body, (0, 0, 0), (0, 0, 0), physicsClientId=self.client)
+        hold = p.createConstraint(body, -1, -1, -1, p.JOINT_FIXED, (0, 0, 0), (0, 0, 0), pos,
+                                  childFrameOrientation=orn, physicsClientId=self.client)
+        p.changeConstraint(hold, maxForce=HOLD_FORCE_N, physicsClientId=self.client)
+        return hold
 
     def keep_awake(self, body: int) -> None:
         """Wake ``body`` and keep it awake: for a body its model moves or loads itself (a reset pose, a

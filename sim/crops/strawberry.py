@@ -314,14 +314,9 @@ class StrawberryPlant:
         """Dormant: the fruit (slower than 5 mm/s) is stopped and held where it is, its stem's motor is
         off (the stem hangs between two fixed ends); both are put to sleep once the hold carries the fruit."""
         fruit.awake = False
-        cid, body = self.world.client, fruit.truth.body
-        pos, orn = p.getBasePositionAndOrientation(body, cid)
-        p.resetBaseVelocity(body, (0, 0, 0), (0, 0, 0), physicsClientId=cid)
-        fruit.hold = p.createConstraint(body, -1, -1, -1, p.JOINT_FIXED, (0, 0, 0), (0, 0, 0), pos,
-                                        childFrameOrientation=orn, physicsClientId=cid)
-        p.changeConstraint(fruit.hold, maxForce=1e4, physicsClientId=cid)
+        fruit.hold = self.world.hold_still(fruit.truth.body)
         self._release_stem(fruit)
-        for part in (fruit.stem, body):     # bullet's own rule, until the hook puts them to sleep
+        for part in (fruit.stem, fruit.truth.body):     # bullet's own rule, until the hook puts them to sleep
             self.world.allow_sleeping(part)
         fruit.drowsy = True
 

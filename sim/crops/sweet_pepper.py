@@ -453,13 +453,9 @@ class SweetPepperPlant:
         resting a fraction of a millimetre off it was snapped there, and the snap woke it at once) and
         stopped; put to sleep with its node once the hold carries it (``_put_to_sleep``)."""
         fruit.quiet_steps = 0
-        cid = self.world.client
-        pos, orn = p.getBasePositionAndOrientation(fruit.truth.body, cid)
-        fruit.hold = p.createConstraint(fruit.truth.body, -1, -1, -1, p.JOINT_FIXED, [0, 0, 0], [0, 0, 0], pos,
-                                        childFrameOrientation=orn, physicsClientId=cid)
-        p.changeConstraint(fruit.hold, maxForce=1e4, physicsClientId=cid)
+        fruit.hold = self.world.hold_still(fruit.truth.body)
+        p.resetBaseVelocity(fruit.node, (0, 0, 0), (0, 0, 0), physicsClientId=self.world.client)
         for body in (fruit.truth.body, fruit.node):  # bullet's own rule, until the hook puts them to sleep
-            p.resetBaseVelocity(body, (0, 0, 0), (0, 0, 0), physicsClientId=cid)
             self.world.allow_sleeping(body)
         fruit.awake, fruit.drowsy = False, True
 
