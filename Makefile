@@ -1,11 +1,14 @@
 # Two commands set everything up on a fresh machine with Python 3.11 and make:
 #   make demo   create .venv, install, run the default mission and print its summary
 #   make test   create or reuse .venv, install with the test extras, run the whole suite
-#   make compile  compile the simulation's per-step modules again after editing them (setup.py)
+#   (both compile the simulation's per-step modules again once one of them has been edited: setup.py)
 PYTHON ?= $(shell command -v python3.11 || command -v python3)
 VENV := .venv
 BIN := $(VENV)/bin
 INSTALLED := $(VENV)/.installed
+COMPILED := $(VENV)/.compiled
+# the folders of the per-step modules that installing compiles (STEP_MODULES in setup.py)
+STEP_SOURCES := sim/world.py sim/drivers/arm.py $(wildcard sim/crops/*.py sim/grippers/*.py sim/tactile/*.py)
 DEMO_TREE ?= strawberry
 
 .PHONY: demo test install compile clean
@@ -17,18 +20,21 @@ $(BIN)/python:
 $(INSTALLED): $(BIN)/python pyproject.toml setup.py setup.cfg examples/custom_leaf/pyproject.toml
 	$(BIN)/pip install --quiet torch==2.13.0
 	$(BIN)/pip install --quiet -e '.[test]' -e ./examples/custom_leaf
-	touch $@
+	touch $@ $(COMPILED)
 
 install: $(INSTALLED)
 
-# an edited step module runs from its source until this compiles it again (harvest_bt/compiled.py)
-compile: $(INSTALLED)
+# an edited step module runs from its source until it is compiled again (harvest_bt/compiled.py)
+$(COMPILED): $(INSTALLED) $(STEP_SOURCES)
 	$(BIN)/pip install --quiet --no-deps -e .
+	touch $@
 
-demo: $(INSTALLED)
+compile: $(COMPILED)
+
+demo: $(COMPILED)
 	$(BIN)/harvest-bt run $(DEMO_TREE)
 
-test: $(INSTALLED)
+test: $(COMPILED)
 	$(BIN)/python -m pytest -q
 
 clean:
