@@ -19,12 +19,12 @@ $(BIN)/python:
 # torch first, pinned: the CPU build on this machine's disk. A looser requirement pulls a CUDA build.
 $(INSTALLED): $(BIN)/python pyproject.toml setup.py setup.cfg examples/custom_leaf/pyproject.toml
 	$(BIN)/pip install --quiet torch==2.13.0
-	$(BIN)/pip install --quiet -e '.[test]' -e ./examples/custom_leaf
-	touch $@ $(COMPILED)
+	HARVEST_BT_PURE_PYTHON=1 $(BIN)/pip install --quiet -e '.[test]' -e ./examples/custom_leaf   # compiled next
+	touch $@
 
 install: $(INSTALLED)
 
-# an edited step module runs from its source until it is compiled again (harvest_bt/compiled.py)
+# compile the step modules; an edited one runs from its source until this runs again (harvest_bt/compiled.py)
 $(COMPILED): $(INSTALLED) $(STEP_SOURCES)
 	$(BIN)/pip install --quiet --no-deps -e .
 	touch $@
